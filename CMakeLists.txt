@@ -1,0 +1,90 @@
+cmake_minimum_required(VERSION 3.25)
+project(drape VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Stable SDF-based cloth-solid contact in sub-stepped PBD")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DRAPE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(DRAPE_BUILD_APPS "Build the drape command-line tool" ON)
+option(DRAPE_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
+
+# Every drape target gets the same warnings; -Werror stays off so new compilers do not break users.
+add_library(drape_warnings INTERFACE)
+target_compile_options(drape_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(tinyobjloader REQUIRED)
+
+include(GNUInstallDirs)
+
+# ---- drape::core: geometry/SDF -> cloth -> constraints -> contacts -> response -> stepper -> metrics
+add_library(drape_core
+  src/core/sdf.cpp
+  src/core/cloth.cpp
+  src/core/constraints.cpp
+  src/core/contact_search.cpp
+  src/core/contact_response.cpp
+  src/core/stepper.cpp
+  src/core/metrics.cpp)
+add_library(drape::core ALIAS drape_core)
+set_target_properties(drape_core PROPERTIES EXPORT_NAME core OUTPUT_NAME drape_core)
+target_include_directories(drape_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(drape_core PUBLIC Eigen3::Eigen TBB::tbb PRIVATE $<BUILD_INTERFACE:drape_warnings>)
+target_compile_features(drape_core PUBLIC cxx_std_20)
+
+# ---- drape::io: scenes (JSON), meshes, run directories. Depends on core, never the reverse.
+add_library(drape_io
+  src/io/scene.cpp
+  src/io/mesh_io.cpp
+  src/io/run.cpp)
+add_library(drape::io ALIAS drape_io)
+set_target_properties(drape_io PROPERTIES EXPORT_NAME io OUTPUT_NAME drape_io)
+target_link_libraries(drape_io PUBLIC drape_core nlohmann_json::nlohmann_json
+                      PRIVATE tinyobjloader::tinyobjloader $<BUILD_INTERFACE:drape_warnings>)
+target_compile_definitions(drape_io PRIVATE DRAPE_VERSION="${PROJECT_VERSION}")
+
+if(DRAPE_BUILD_APPS)
+  find_package(CLI11 REQUIRED)
+  add_executable(drape apps/drape/main.cpp apps/drape/progress.cpp)
+  target_link_libraries(drape PRIVATE drape_io CLI11::CLI11 drape_warnings)
+  target_compile_definitions(drape PRIVATE DRAPE_VERSION="${PROJECT_VERSION}")
+  set_target_properties(drape PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+  install(TARGETS drape RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+
+if(DRAPE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(DRAPE_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  endif()
+endif()
+
+# ---- CMake package: find_package(drape) gives drape::core and drape::io
+include(CMakePackageConfigHelpers)
+install(TARGETS drape_core drape_io EXPORT drapeTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/drape DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT drapeTargets NAMESPACE drape:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/drape)
+configure_package_config_file(cmake/drapeConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/drapeConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/drape)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/drapeConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/drapeConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/drapeConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/drape)
