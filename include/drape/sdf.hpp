@@ -1,0 +1,113 @@
+#pragma once
+// Signed distance fields of the solids: phi(x) < 0 inside, grad phi is the outward contact normal.
+// Every primitive has an exact distance (Quilez's formulas, https://iquilezles.org/articles/distfunctions/)
+// and its analytic gradient. A Shape is a primitive or a union, placed by a rigid transform with
+// uniform scale; a Solid adds the contact material (Coulomb friction).
+//
+// Kernels that evaluate phi many times call Shape::visit once and then work with the concrete
+// TypedShape<P>, so the per-sample dispatch is resolved at compile time.
+#include <drape/math.hpp>
+
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace drape {
+
+struct SdfSample {
+  float phi;
+  Vec3 grad;  ///< unit length wherever phi is differentiable
+};
+
+/// world = translation + rotation * (scale * local). Uniform scale keeps distances exact (times scale).
+struct Transform {
+  Vec3 translation = Vec3::Zero();
+  Quat rotation = Quat::Identity();
+  float scale = 1.0f;
+
+  Vec3 to_local(const Vec3& world) const { return rotation.conjugate() * (world - translation) / scale; }
+  Vec3 to_world(const Vec3& local) const { return translation + rotation * (scale * local); }
+  Vec3 direction_to_world(const Vec3& local) const { return rotation * local; }
+};
+
+// ---- primitives, in their local frame ----
+struct Plane {  ///< half-space below the plane n.x = offset; n must be unit length
+  Vec3 normal = Vec3::UnitY();
+  float offset = 0.0f;
+};
+struct Sphere { float radius = 0.5f; };
+struct Box { Vec3 half_extents = Vec3::Constant(0.5f); };
+struct RoundedBox {  ///< box of outer half extents `half_extents` with edges rounded by `radius`
+  Vec3 half_extents = Vec3::Constant(0.5f);
+  float radius = 0.05f;
+};
+struct Capsule {  ///< segment from -half_length to +half_length along local y, swept by radius
+  float radius = 0.1f;
+  float half_length = 0.25f;
+};
+struct Cylinder {  ///< capped cylinder around local y
+  float radius = 0.25f;
+  float half_height = 0.25f;
+};
+struct Torus {  ///< ring in the local xz plane
+  float major_radius = 0.3f;
+  float minor_radius = 0.1f;
+};
+
+SdfSample sample_local(const Plane& s, const Vec3& x);
+SdfSample sample_local(const Sphere& s, const Vec3& x);
+SdfSample sample_local(const Box& s, const Vec3& x);
+SdfSample sample_local(const RoundedBox& s, const Vec3& x);
+SdfSample sample_local(const Capsule& s, const Vec3& x);
+SdfSample sample_local(const Cylinder& s, const Vec3& x);
+SdfSample sample_local(const Torus& s, const Vec3& x);
+
+struct Shape;
+/// Union of shapes: phi = min over children, grad of the nearest child. Exact outside; inside
+/// overlapping children it is the deepest child's distance, which never overstates the depth.
+struct Union { std::vector<Shape> children; };
+SdfSample sample_local(const Union& s, const Vec3& x);
+
+using Geometry = std::variant<Plane, Sphere, Box, RoundedBox, Capsule, Cylinder, Torus, Union>;
+
+/// A primitive of known type with its transform: the form the contact kernels are instantiated for.
+template <class P>
+struct TypedShape {
+  const P& geometry;
+  const Transform& transform;
+
+  SdfSample sample(const Vec3& world) const {
+    SdfSample local = sample_local(geometry, transform.to_local(world));
+    return {local.phi * transform.scale, transform.direction_to_world(local.grad)};
+  }
+  float phi(const Vec3& world) const { return sample(world).phi; }
+};
+
+struct Shape {
+  Geometry geometry;
+  Transform transform;
+
+  /// Calls f(TypedShape<P>) for the concrete primitive type P.
+  template <class F>
+  decltype(auto) visit(F&& f) const {
+    return std::visit([&](const auto& g) { return f(TypedShape<std::decay_t<decltype(g)>>{g, transform}); },
+                      geometry);
+  }
+
+  SdfSample sample(const Vec3& world) const {
+    return visit([&](const auto& typed) -> SdfSample { return typed.sample(world); });
+  }
+  float phi(const Vec3& world) const { return sample(world).phi; }
+};
+
+/// A scene solid: a shape plus its contact material.
+struct Solid {
+  std::string name;
+  Shape shape;
+  float friction = 0.0f;  ///< Coulomb coefficient (static = kinetic)
+};
+
+/// Signed distance to the union of all solids (the METRICS.md phi): min over solids.
+SdfSample sample_solids(const std::vector<Solid>& solids, const Vec3& x);
+
+}  // namespace drape
