@@ -1,0 +1,104 @@
+#pragma once
+// The cloth model. Shared settings (ClothTopology: triangles, edges, constraint lists with rest
+// values, vertex adjacency) are built once and never change during a run; per-instance state
+// (ClothState: positions, velocities, inverse masses) is what the stepper advances. Several
+// instances can share one topology, as Jolt keeps SoftBodySharedSettings apart from its motion state.
+#include <drape/math.hpp>
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace drape {
+
+using Triangle = std::array<Index, 3>;
+using Edge = std::array<Index, 2>;
+
+/// A triangle mesh as given: the input of the topology builder.
+struct ClothMesh {
+  std::vector<Vec3> positions;
+  std::vector<Triangle> triangles;
+  int grid_columns = 0;  ///< vertices per row when the mesh is a grid (0 otherwise): pin regions use it
+  int grid_rows = 0;
+};
+
+/// A rectangular sheet: `columns` x `rows` vertices spanning `size` in the local xz plane (normal +y),
+/// rotated by `rotation` and centred at `center`. Diagonals alternate, so the sheet has no handedness.
+struct GridSpec {
+  Vec2 size = Vec2(1.0f, 1.0f);
+  int columns = 32;
+  int rows = 32;
+  Vec3 center = Vec3::Zero();
+  Quat rotation = Quat::Identity();
+};
+ClothMesh make_grid(const GridSpec& spec);
+
+/// XPBD distance constraint between two vertices with its rest length.
+struct DistanceConstraint {
+  Index a, b;
+  float rest;
+};
+
+/// Constraints of one kind, ordered by colour: constraints of one colour share no vertex, so each
+/// colour is projected in parallel with the same result as sequential Gauss-Seidel.
+struct ConstraintGroup {
+  std::vector<DistanceConstraint> constraints;
+  std::vector<std::size_t> colour_offsets;  ///< colour c is [offsets[c], offsets[c+1])
+  std::size_t colour_count() const { return colour_offsets.empty() ? 0 : colour_offsets.size() - 1; }
+};
+
+/// Where a vertex appears in an element: element index and corner (0..2 for faces, 0..1 for edges).
+struct Incidence {
+  Index element;
+  Index corner;
+};
+
+/// Compressed rows: the incidences of vertex i are entries[offsets[i] .. offsets[i+1]).
+struct VertexIncidence {
+  std::vector<std::size_t> offsets;
+  std::vector<Incidence> entries;
+};
+
+struct ClothTopology {
+  std::size_t vertex_count = 0;
+  std::vector<Triangle> triangles;
+  std::vector<Edge> edges;  ///< unique undirected mesh edges
+  ConstraintGroup stretch;  ///< one distance constraint per mesh edge
+  /// Bending as cross-edge distance: for two triangles sharing an edge, a soft distance constraint
+  /// between the two vertices opposite that edge (as in Ten Minute Physics and Mueller et al. 2007).
+  ConstraintGroup bending;
+  VertexIncidence vertex_faces;
+  VertexIncidence vertex_edges;
+  Vec3 rest_center = Vec3::Zero();  ///< centroid of the rest positions
+  Index center_vertex = 0;          ///< vertex nearest rest_center (METRICS.md centre_y)
+  int grid_columns = 0;
+  int grid_rows = 0;
+};
+ClothTopology build_topology(const ClothMesh& mesh);
+
+/// Per-instance state. Velocities are those of the last substep, v = (p - x) / dt_s.
+struct ClothState {
+  std::vector<Vec3> x;         ///< positions at the end of the last substep
+  std::vector<Vec3> v;         ///< velocities
+  std::vector<Vec3> p;         ///< predicted positions (scratch of the substep)
+  std::vector<float> inv_mass; ///< 0 for pinned vertices
+  std::size_t size() const { return x.size(); }
+};
+
+/// How mass is given: a total (spread by area) or an area density in kg/m^2.
+struct MassSpec {
+  enum class Kind { TotalMass, AreaDensity } kind = Kind::TotalMass;
+  float value = 0.1f;
+};
+
+/// Lumped vertex masses: each vertex carries a third of the area of its triangles.
+std::vector<float> lumped_masses(const ClothMesh& mesh, const MassSpec& spec);
+
+/// A state at rest at the mesh positions with the given masses; listed vertices are pinned.
+ClothState make_state(const ClothMesh& mesh, const MassSpec& mass, const std::vector<Index>& pinned);
+
+/// Vertex indices of a named region of a grid mesh: "corners", "corner:K" (K = 0..3, row-major),
+/// "row:K" or "column:K" (K a number, "first" or "last"). Throws std::invalid_argument otherwise.
+std::vector<Index> grid_region(const ClothMesh& mesh, const std::string& region);
+
+}  // namespace drape

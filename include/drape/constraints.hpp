@@ -1,0 +1,34 @@
+#pragma once
+// XPBD projections (Macklin, Mueller, Chentanez 2016, "XPBD: Position-Based Simulation of Compliant
+// Constrained Dynamics"): small functions of positions, inverse masses and rest values, free of the
+// cloth model so each one can be tested alone.
+#include <drape/cloth.hpp>
+
+#include <span>
+
+namespace drape {
+
+/// One XPBD step on C = |p_a - p_b| - rest with compliance alpha (m/N): updates p and lambda.
+/// alpha_tilde = alpha / dt_s^2. Eq. (18) of the XPBD paper: dlambda = (-C - alpha_tilde lambda) /
+/// (w_a + w_b + alpha_tilde), dp = w grad C dlambda.
+inline void project_distance(const DistanceConstraint& c, std::span<Vec3> p, std::span<const float> inv_mass,
+                             float alpha_tilde, float& lambda) {
+  const float wa = inv_mass[c.a], wb = inv_mass[c.b];
+  const float w = wa + wb + alpha_tilde;
+  if (w == 0.0f) return;
+  const Vec3 d = p[c.a] - p[c.b];
+  const float len = d.norm();
+  if (len == 0.0f) return;
+  const Vec3 n = d / len;
+  const float dlambda = (-(len - c.rest) - alpha_tilde * lambda) / w;
+  lambda += dlambda;
+  p[c.a] += wa * dlambda * n;
+  p[c.b] -= wb * dlambda * n;
+}
+
+/// Projects a whole group once, colour after colour; each colour in parallel (deterministic: the
+/// constraints of one colour touch disjoint vertices). `lambda` holds one multiplier per constraint.
+void project_group(const ConstraintGroup& group, std::span<Vec3> p, std::span<const float> inv_mass,
+                   float compliance, float dt_s, std::span<float> lambda);
+
+}  // namespace drape

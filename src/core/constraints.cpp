@@ -1,0 +1,22 @@
+#include <drape/constraints.hpp>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+namespace drape {
+
+void project_group(const ConstraintGroup& group, std::span<Vec3> p, std::span<const float> inv_mass,
+                   float compliance, float dt_s, std::span<float> lambda) {
+  const float alpha_tilde = compliance / (dt_s * dt_s);
+  // Small colours are cheaper on one thread than the cost of waking the others.
+  constexpr std::size_t grain = 256;
+  for (std::size_t c = 0; c < group.colour_count(); ++c) {
+    const std::size_t begin = group.colour_offsets[c], end = group.colour_offsets[c + 1];
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, grain), [&](const auto& range) {
+      for (std::size_t k = range.begin(); k != range.end(); ++k)
+        project_distance(group.constraints[k], p, inv_mass, alpha_tilde, lambda[k]);
+    });
+  }
+}
+
+}  // namespace drape
