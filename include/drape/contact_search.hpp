@@ -1,0 +1,78 @@
+#pragma once
+// Contact detection on faces, edges and vertices (paper Sec. 3; Macklin et al. 2020, "Local
+// Optimization for Robust Signed Distance Field Collision").
+//
+// Per element: bounding-sphere culling, then the deepest point of the element in the solid,
+//   closed form where the solid has one (plane: lowest corner; sphere: closest point to the centre),
+//   projected gradient descent x_{i+1} = P(x_i - alpha grad phi(x_i)) otherwise.
+// The descent never increases phi: a step that would is halved (backtracking) until it does not,
+// since with alpha = 1 m the plain step overshoots on solids smaller than about a metre.
+#include <drape/cloth.hpp>
+#include <drape/sdf.hpp>
+
+#include <span>
+#include <vector>
+
+namespace drape {
+
+struct ContactSettings {
+  float thickness = 0.002f;      ///< contact offset (m): the constraint is C = phi(p) - thickness >= 0
+  int descent_iterations = 20;   ///< cap of projected gradient descent iterations
+  float descent_step = 1.0f;     ///< alpha (m per unit gradient)
+  float descent_tolerance = 1e-7f;  ///< stop once a step moves the point less than this (m)
+  bool faces = true;             ///< search triangle faces
+  bool edges = true;             ///< search mesh edges
+  bool vertices = true;          ///< test vertices
+  bool closed_form = true;       ///< use the closed-form deepest point where the solid has one
+};
+
+/// A point of a triangle (or segment) with its barycentric weights and the field there.
+struct SurfacePoint {
+  Vec3 point;
+  Vec3 bary;  ///< weights of the corners (third is 0 on a segment)
+  SdfSample sdf;
+  int iterations = 0;  ///< accepted descent steps (0 for closed form)
+};
+
+/// Closest point of triangle abc to q (Ericson, Real-Time Collision Detection, 5.1.5): the projection P.
+Vec3 closest_point_on_triangle(const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c, Vec3& bary);
+/// Closest point of segment ab to q; t in [0, 1] is the weight of b.
+Vec3 closest_point_on_segment(const Vec3& q, const Vec3& a, const Vec3& b, float& t);
+
+/// Deepest point of a triangle / segment: closed form where available (and enabled), else descent.
+SurfacePoint deepest_point_on_triangle(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
+                                       const ContactSettings& settings);
+SurfacePoint deepest_point_on_segment(const Shape& shape, const Vec3& a, const Vec3& b,
+                                      const ContactSettings& settings);
+/// The projected gradient descent alone, whatever the shape (to test it against the closed forms).
+SurfacePoint descend_on_triangle(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
+                                 const ContactSettings& settings);
+
+/// One contact of an element (face, edge or vertex) with one solid.
+struct Contact {
+  Vec3 weights = Vec3::Zero();  ///< barycentric weights of the contact point over the element's corners
+  Vec3 normal = Vec3::UnitY();  ///< grad phi at the contact point
+  float depth = 0.0f;           ///< -C = thickness - phi(p) > 0 when active
+  bool active = false;
+};
+
+/// The result of one search: a slot per (solid, element), slot = solid * element_count + element.
+struct ContactSet {
+  std::vector<Contact> faces, edges, vertices;
+  std::size_t solid_count = 0;
+};
+
+struct SearchStats {
+  std::size_t elements = 0;    ///< element-solid pairs considered
+  std::size_t culled = 0;      ///< rejected by the bounding sphere
+  std::size_t searched = 0;    ///< deepest point computed
+  std::size_t in_contact = 0;  ///< with phi(p) < thickness
+  std::size_t descent_iterations = 0;  ///< summed over searched elements
+};
+
+/// Searches every enabled element of the cloth at positions x against every solid, in parallel.
+/// out is resized once and reused: no allocation after the first call.
+void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const std::vector<Solid>& solids,
+                   const ContactSettings& settings, ContactSet& out, SearchStats& stats);
+
+}  // namespace drape

@@ -1,0 +1,307 @@
+#include <drape/contact_search.hpp>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <type_traits>
+
+namespace drape {
+
+Vec3 closest_point_on_triangle(const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c, Vec3& bary) {
+  const Vec3 ab = b - a, ac = c - a, ap = q - a;
+  const float d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0.0f && d2 <= 0.0f) {
+    bary = Vec3(1, 0, 0);
+    return a;
+  }
+  const Vec3 bp = q - b;
+  const float d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0.0f && d4 <= d3) {
+    bary = Vec3(0, 1, 0);
+    return b;
+  }
+  const float vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0f && d1 >= 0.0f && d3 <= 0.0f) {
+    const float t = d1 / (d1 - d3);
+    bary = Vec3(1 - t, t, 0);
+    return a + t * ab;
+  }
+  const Vec3 cp = q - c;
+  const float d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0.0f && d5 <= d6) {
+    bary = Vec3(0, 0, 1);
+    return c;
+  }
+  const float vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0f && d2 >= 0.0f && d6 <= 0.0f) {
+    const float t = d2 / (d2 - d6);
+    bary = Vec3(1 - t, 0, t);
+    return a + t * ac;
+  }
+  const float va = d3 * d6 - d5 * d4;
+  if (va <= 0.0f && (d4 - d3) >= 0.0f && (d5 - d6) >= 0.0f) {
+    const float t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    bary = Vec3(0, 1 - t, t);
+    return b + t * (c - b);
+  }
+  const float denom = 1.0f / (va + vb + vc);
+  const float v = vb * denom, w = vc * denom;
+  bary = Vec3(1 - v - w, v, w);
+  return a + v * ab + w * ac;
+}
+
+Vec3 closest_point_on_segment(const Vec3& q, const Vec3& a, const Vec3& b, float& t) {
+  const Vec3 ab = b - a;
+  const float len2 = ab.squaredNorm();
+  t = len2 > 0.0f ? std::clamp((q - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
+  return a + t * ab;
+}
+
+namespace {
+
+/// A triangle or a segment: its corners and the projection P onto it.
+struct TriangleElement {
+  Vec3 a, b, c;
+  Vec3 project(const Vec3& q, Vec3& bary) const { return closest_point_on_triangle(q, a, b, c, bary); }
+  Vec3 centroid() const { return (a + b + c) / 3.0f; }
+  float bounding_radius(const Vec3& m) const {
+    return std::sqrt(std::max({(a - m).squaredNorm(), (b - m).squaredNorm(), (c - m).squaredNorm()}));
+  }
+  /// The part of a direction that moves within the triangle's plane.
+  Vec3 tangential(const Vec3& g) const {
+    const Vec3 n = (b - a).cross(c - a);
+    const float n2 = n.squaredNorm();
+    return n2 > 0.0f ? Vec3(g - (g.dot(n) / n2) * n) : g;
+  }
+  static constexpr int corners = 3;
+  const Vec3& corner(int k) const { return k == 0 ? a : k == 1 ? b : c; }
+};
+
+struct SegmentElement {
+  Vec3 a, b;
+  Vec3 project(const Vec3& q, Vec3& bary) const {
+    float t = 0;
+    const Vec3 p = closest_point_on_segment(q, a, b, t);
+    bary = Vec3(1 - t, t, 0);
+    return p;
+  }
+  Vec3 centroid() const { return 0.5f * (a + b); }
+  float bounding_radius(const Vec3&) const { return 0.5f * (b - a).norm(); }
+  /// The part of a direction that moves along the segment.
+  Vec3 tangential(const Vec3& g) const {
+    const Vec3 u = b - a;
+    const float u2 = u.squaredNorm();
+    return u2 > 0.0f ? Vec3((g.dot(u) / u2) * u) : g;
+  }
+  static constexpr int corners = 2;
+  const Vec3& corner(int k) const { return k == 0 ? a : b; }
+};
+
+Vec3 corner_weights(int k) { return Vec3::Unit(k); }
+
+/// The point of the convex hull of two or three vectors nearest the origin.
+Vec3 shortest_in_hull(std::span<const Vec3> g) {
+  Vec3 unused;
+  float t = 0.0f;
+  return g.size() == 2 ? closest_point_on_segment(Vec3::Zero(), g[0], g[1], t)
+                       : closest_point_on_triangle(Vec3::Zero(), g[0], g[1], g[2], unused);
+}
+
+/// Projected gradient descent x <- P(x - step grad phi(x)) with a halving line search; phi never increases.
+/// Starts from the deepest of the corners and the centroid, so it is never worse than a vertex test.
+template <class S, class E>
+SurfacePoint descend(const S& shape, const E& element, const ContactSettings& settings) {
+  SurfacePoint best{element.centroid(), Vec3::Constant(1.0f / E::corners), shape.sample(element.centroid()), 0};
+  if constexpr (E::corners == 2) best.bary.z() = 0.0f;
+  for (int k = 0; k < E::corners; ++k) {
+    const SdfSample s = shape.sample(element.corner(k));
+    if (s.phi < best.sdf.phi) best = {element.corner(k), corner_weights(k), s, 0};
+  }
+  // Line search over the steps alpha, alpha/2, alpha/4, ... along -direction: halve while that
+  // lowers phi, then keep the best. Taking the first step that merely decreases phi crawls along
+  // edges, since a step much longer than the distance to the medial axis (alpha = 1 m on a 0.25 m
+  // sphere) lands on the far side and projects back to a point barely better than the start.
+  constexpr int max_halvings = 20;
+  auto line_search = [&](const Vec3& direction, SurfacePoint& next, Vec3& last_tried) {
+    float step = settings.descent_step;
+    bool improving = false;
+    for (int k = 0; k < max_halvings; ++k, step *= 0.5f) {
+      Vec3 bary;
+      last_tried = element.project(best.point - step * direction, bary);
+      const SdfSample s = shape.sample(last_tried);
+      if (s.phi < next.sdf.phi) {
+        next = {last_tried, bary, s, best.iterations + 1};
+        improving = true;
+      } else if (improving) {
+        break;  // the previous, longer step was the best of the sequence
+      }
+    }
+    return improving;
+  };
+  // On a ridge of phi (inside a box, where two or three faces are equally near) the gradient flips
+  // from one side to the other and plain steps zigzag across it with little progress. The steepest
+  // descent direction of such a max-type function is the shortest vector in the hull of the
+  // gradients on both sides (a bundle method): it is tried whenever the last step crossed a ridge,
+  // and gathered from the points just across when the steps along the gradient stall.
+  Vec3 previous_gradient = Vec3::Zero();
+  for (int it = 0; it < settings.descent_iterations; ++it) {
+    SurfacePoint next = best;
+    Vec3 last_tried;
+    const Vec3 gradient = element.tangential(best.sdf.grad);
+    bool improved = line_search(best.sdf.grad, next, last_tried);
+    std::array<Vec3, 3> bundle{gradient};
+    std::size_t size = 1;
+    if (previous_gradient.dot(gradient) < 0.9f * previous_gradient.norm() * gradient.norm()) {
+      bundle[size++] = previous_gradient;
+      const Vec3 d = shortest_in_hull(std::span<const Vec3>(bundle.data(), size));
+      if (d.squaredNorm() > 1e-12f) improved |= line_search(d.normalized(), next, last_tried);
+    }
+    auto stalled = [&] { return !improved || (next.point - best.point).norm() < settings.descent_tolerance; };
+    for (; stalled() && size < bundle.size(); ++size) {
+      bundle[size] = element.tangential(shape.sample(last_tried).grad);
+      const Vec3 d = shortest_in_hull(std::span<const Vec3>(bundle.data(), size + 1));
+      if (d.squaredNorm() < 1e-12f) break;
+      improved |= line_search(d.normalized(), next, last_tried);
+    }
+    if (!improved) break;  // a minimum of the element
+    const float moved = (next.point - best.point).norm();
+    previous_gradient = gradient;
+    best = next;
+    if (moved < settings.descent_tolerance) break;
+  }
+  return best;
+}
+
+template <class S>
+constexpr bool has_closed_form = std::is_same_v<S, TypedShape<Plane>> || std::is_same_v<S, TypedShape<Sphere>>;
+
+/// Deepest point in closed form: a plane is linear, so its minimum over an element is at the lowest
+/// corner; a sphere's phi grows with the distance to its centre, so it is the closest point to it.
+template <class S, class E>
+SurfacePoint closed_form(const S& shape, const E& element) {
+  if constexpr (std::is_same_v<S, TypedShape<Plane>>) {
+    SurfacePoint best{element.a, corner_weights(0), shape.sample(element.a), 0};
+    for (int k = 1; k < E::corners; ++k) {
+      const SdfSample s = shape.sample(element.corner(k));
+      if (s.phi < best.sdf.phi) best = {element.corner(k), corner_weights(k), s, 0};
+    }
+    return best;
+  } else {
+    Vec3 bary;
+    const Vec3 p = element.project(shape.transform.translation, bary);
+    return {p, bary, shape.sample(p), 0};
+  }
+}
+
+template <class S, class E>
+SurfacePoint deepest(const S& shape, const E& element, const ContactSettings& settings) {
+  if constexpr (has_closed_form<S>) {
+    if (settings.closed_form) return closed_form(shape, element);
+  }
+  return descend(shape, element, settings);
+}
+
+/// Search counters of one chunk, added to the totals once per chunk.
+struct LocalStats {
+  std::size_t culled = 0, searched = 0, in_contact = 0, iterations = 0;
+};
+
+template <class S, class E>
+Contact search_element(const S& shape, const E& element, const ContactSettings& settings, LocalStats& stats) {
+  const Vec3 m = element.centroid();
+  // phi is 1-Lipschitz: no point of the element is closer than phi(m) - radius.
+  if (shape.phi(m) > element.bounding_radius(m) + settings.thickness) {
+    ++stats.culled;
+    return {};
+  }
+  ++stats.searched;
+  const SurfacePoint p = deepest(shape, element, settings);
+  stats.iterations += static_cast<std::size_t>(p.iterations);
+  const float depth = settings.thickness - p.sdf.phi;
+  if (depth <= 0.0f) return {};
+  ++stats.in_contact;
+  return {p.bary, p.sdf.grad, depth, true};
+}
+
+struct AtomicStats {
+  std::atomic<std::size_t> culled{0}, searched{0}, in_contact{0}, iterations{0};
+  void add(const LocalStats& s) {
+    culled += s.culled;
+    searched += s.searched;
+    in_contact += s.in_contact;
+    iterations += s.iterations;
+  }
+};
+
+template <class F>
+void parallel_elements(std::size_t count, F&& per_element, AtomicStats& totals) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 512), [&](const auto& range) {
+    LocalStats local;
+    for (std::size_t e = range.begin(); e != range.end(); ++e) per_element(e, local);
+    totals.add(local);
+  });
+}
+
+}  // namespace
+
+SurfacePoint deepest_point_on_triangle(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
+                                       const ContactSettings& settings) {
+  return shape.visit([&](const auto& typed) { return deepest(typed, TriangleElement{a, b, c}, settings); });
+}
+
+SurfacePoint deepest_point_on_segment(const Shape& shape, const Vec3& a, const Vec3& b,
+                                      const ContactSettings& settings) {
+  return shape.visit([&](const auto& typed) { return deepest(typed, SegmentElement{a, b}, settings); });
+}
+
+SurfacePoint descend_on_triangle(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
+                                 const ContactSettings& settings) {
+  return shape.visit([&](const auto& typed) { return descend(typed, TriangleElement{a, b, c}, settings); });
+}
+
+void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const std::vector<Solid>& solids,
+                   const ContactSettings& settings, ContactSet& out, SearchStats& stats) {
+  const std::size_t nf = settings.faces ? topology.triangles.size() : 0;
+  const std::size_t ne = settings.edges ? topology.edges.size() : 0;
+  const std::size_t nv = settings.vertices ? topology.vertex_count : 0;
+  const std::size_t ns = solids.size();
+  out.solid_count = ns;
+  out.faces.resize(nf * ns);
+  out.edges.resize(ne * ns);
+  out.vertices.resize(nv * ns);
+
+  AtomicStats totals;
+  for (std::size_t s = 0; s < ns; ++s) {
+    // One dispatch per solid: the loops below are compiled for the concrete primitive type.
+    solids[s].shape.visit([&](const auto& shape) {
+      Contact* faces = out.faces.data() + s * nf;
+      parallel_elements(nf, [&](std::size_t f, LocalStats& local) {
+        const Triangle& t = topology.triangles[f];
+        faces[f] = search_element(shape, TriangleElement{x[t[0]], x[t[1]], x[t[2]]}, settings, local);
+      }, totals);
+      Contact* edges = out.edges.data() + s * ne;
+      parallel_elements(ne, [&](std::size_t e, LocalStats& local) {
+        const Edge& ed = topology.edges[e];
+        edges[e] = search_element(shape, SegmentElement{x[ed[0]], x[ed[1]]}, settings, local);
+      }, totals);
+      Contact* vertices = out.vertices.data() + s * nv;
+      parallel_elements(nv, [&](std::size_t i, LocalStats& local) {
+        const SdfSample sdf = shape.sample(x[i]);
+        const float depth = settings.thickness - sdf.phi;
+        ++local.searched;
+        vertices[i] = depth > 0.0f ? Contact{Vec3::UnitX(), sdf.grad, depth, true} : Contact{};
+        if (depth > 0.0f) ++local.in_contact;
+      }, totals);
+    });
+  }
+  stats.elements = (nf + ne + nv) * ns;
+  stats.culled = totals.culled;
+  stats.searched = totals.searched;
+  stats.in_contact = totals.in_contact;
+  stats.descent_iterations = totals.iterations;
+}
+
+}  // namespace drape

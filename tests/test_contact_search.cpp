@@ -1,0 +1,180 @@
+// Contact search: the projection onto a triangle, and the deepest point of a triangle from the
+// closed forms and from projected gradient descent, both against brute-force sampling.
+#include <drape/contact_search.hpp>
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+using namespace drape;
+
+namespace {
+
+struct Tri {
+  Vec3 a, b, c;
+};
+
+/// Minimum of phi over the triangle by exhaustive sampling: a barycentric grid, then finer grids
+/// around the best sample (each level 20 times finer over a window of a few coarse cells).
+float brute_force_min_phi(const Shape& shape, const Tri& t, int steps = 200) {
+  auto at = [&](float u, float v) { return Vec3(t.a + u * (t.b - t.a) + v * (t.c - t.a)); };
+  float best = std::numeric_limits<float>::infinity(), bu = 0, bv = 0;
+  float cell = 1.0f / static_cast<float>(steps);
+  float u0 = 0, v0 = 0, span = 1.0f;
+  for (int level = 0; level < 3; ++level) {
+    const int n = static_cast<int>(std::lround(span / cell));
+    for (int i = 0; i <= n; ++i) {
+      for (int j = 0; j <= n; ++j) {
+        const float u = u0 + static_cast<float>(i) * cell, v = v0 + static_cast<float>(j) * cell;
+        if (u < 0 || v < 0 || u + v > 1.0f + 1e-7f) continue;
+        const float f = shape.phi(at(u, v));
+        if (f < best) best = f, bu = u, bv = v;
+      }
+    }
+    span = 6 * cell;
+    u0 = bu - 3 * cell;
+    v0 = bv - 3 * cell;
+    cell /= 20.0f;
+  }
+  return best;
+}
+
+/// Random triangles of cloth size (edges up to ~12 cm) around points near the surface of `shape`.
+std::vector<Tri> triangles_near(const Shape& shape, int count, unsigned seed, float spread = 0.06f) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  std::vector<Tri> out;
+  while (static_cast<int>(out.size()) < count) {
+    Vec3 x(u(rng), u(rng), u(rng));
+    const SdfSample s = shape.sample(x);
+    const Vec3 centre = x - s.phi * s.grad + 0.03f * u(rng) * s.grad;  // within 3 cm of the surface
+    auto corner = [&] { return Vec3(centre + spread * Vec3(u(rng), u(rng), u(rng))); };
+    out.push_back({corner(), corner(), corner()});
+  }
+  return out;
+}
+
+ContactSettings descent_only() {
+  ContactSettings s;
+  s.closed_form = false;
+  return s;
+}
+
+}  // namespace
+
+TEST(Projection, ClosestPointOnTriangleMatchesBruteForce) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int k = 0; k < 500; ++k) {
+    const Vec3 a(u(rng), u(rng), u(rng)), b(u(rng), u(rng), u(rng)), c(u(rng), u(rng), u(rng)), q(u(rng), u(rng), u(rng));
+    Vec3 bary;
+    const Vec3 p = closest_point_on_triangle(q, a, b, c, bary);
+    EXPECT_NEAR(bary.sum(), 1.0f, 1e-5f);
+    EXPECT_GE(bary.minCoeff(), -1e-6f);
+    EXPECT_LT((bary[0] * a + bary[1] * b + bary[2] * c - p).norm(), 1e-5f);
+    float best = std::numeric_limits<float>::infinity();
+    const int steps = 200;
+    for (int i = 0; i <= steps; ++i)
+      for (int j = 0; i + j <= steps; ++j) {
+        const float s = static_cast<float>(i) / steps, t = static_cast<float>(j) / steps;
+        best = std::min(best, (a + s * (b - a) + t * (c - a) - q).norm());
+      }
+    EXPECT_LE((p - q).norm(), best + 1e-5f);
+  }
+}
+
+class DeepestPoint : public ::testing::TestWithParam<std::pair<const char*, Shape>> {};
+
+TEST_P(DeepestPoint, DescentMatchesBruteForce) {
+  const Shape& shape = GetParam().second;
+  int contacts = 0;
+  for (const Tri& t : triangles_near(shape, 300, 17)) {
+    const SurfacePoint p = descend_on_triangle(shape, t.a, t.b, t.c, descent_only());
+    const float brute = brute_force_min_phi(shape, t);
+    // Never deeper than the truth (it is a point of the triangle), and within 0.1 mm of it.
+    EXPECT_GE(p.sdf.phi, brute - 1e-4f);
+    EXPECT_NEAR(p.sdf.phi, brute, 1e-4f) << "triangle " << t.a.transpose() << " | " << t.b.transpose() << " | "
+                                          << t.c.transpose();
+    EXPECT_NEAR(shape.phi(p.point), p.sdf.phi, 1e-6f);
+    EXPECT_LE(p.iterations, 20);
+    contacts += p.sdf.phi < 0.0f;
+  }
+  EXPECT_GT(contacts, 30) << "the sample must contain penetrating triangles";
+}
+
+TEST_P(DeepestPoint, DescentNeverIncreasesPhi) {
+  const Shape& shape = GetParam().second;
+  for (const Tri& t : triangles_near(shape, 300, 23, 0.3f)) {
+    const SurfacePoint p = descend_on_triangle(shape, t.a, t.b, t.c, descent_only());
+    const float start = std::min({shape.phi(t.a), shape.phi(t.b), shape.phi(t.c), shape.phi((t.a + t.b + t.c) / 3.0f)});
+    EXPECT_LE(p.sdf.phi, start);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, DeepestPoint,
+                         ::testing::Values(std::make_pair("plane", Shape{Plane{Vec3(0.6f, 0.8f, 0.0f), 0.1f}, {}}),
+                                           std::make_pair("sphere", Shape{Sphere{0.25f}, {}}),
+                                           std::make_pair("box", Shape{Box{Vec3(0.3f, 0.05f, 0.3f)}, {}}),
+                                           std::make_pair("torus", Shape{Torus{0.3f, 0.1f}, {}})),
+                         [](const ::testing::TestParamInfo<DeepestPoint::ParamType>& param_info) {
+                           return std::string(param_info.param.first);
+                         });
+
+TEST(DeepestPoint, ClosedFormsAgreeWithDescent) {
+  for (const Shape& shape : {Shape{Plane{Vec3(0.6f, 0.8f, 0.0f), 0.1f}, {}}, Shape{Sphere{0.25f}, {}}}) {
+    for (const Tri& t : triangles_near(shape, 300, 29)) {
+      const SurfacePoint closed = deepest_point_on_triangle(shape, t.a, t.b, t.c, ContactSettings{});
+      const SurfacePoint descended = descend_on_triangle(shape, t.a, t.b, t.c, descent_only());
+      EXPECT_EQ(closed.iterations, 0);
+      EXPECT_NEAR(closed.sdf.phi, descended.sdf.phi, 1e-4f);
+      EXPECT_LE(closed.sdf.phi, brute_force_min_phi(shape, t, 100) + 1e-6f);
+    }
+  }
+}
+
+TEST(DeepestPoint, SegmentOnSphere) {
+  const Shape sphere{Sphere{0.25f}, {}};
+  const SurfacePoint p = deepest_point_on_segment(sphere, Vec3(-0.5f, 0.2f, 0), Vec3(0.5f, 0.2f, 0), ContactSettings{});
+  EXPECT_NEAR(p.sdf.phi, -0.05f, 1e-6f);
+  EXPECT_NEAR(p.bary[0], 0.5f, 1e-6f);
+  ContactSettings d = descent_only();
+  const SurfacePoint q = deepest_point_on_segment(sphere, Vec3(-0.5f, 0.2f, 0), Vec3(0.5f, 0.2f, 0), d);
+  EXPECT_NEAR(q.sdf.phi, -0.05f, 1e-4f);
+}
+
+// A face contact on a sphere that no vertex sees: the triangle straddles the top of the sphere with
+// every corner outside it. Vertex-only detection misses it; the face search finds it.
+TEST(FindContacts, FaceContactWithAllCornersOutside) {
+  ClothMesh mesh;
+  mesh.positions = {Vec3(-0.3f, 0.24f, -0.3f), Vec3(0.3f, 0.24f, -0.3f), Vec3(0.0f, 0.24f, 0.4f)};
+  mesh.triangles = {{0, 2, 1}};
+  const ClothTopology topo = build_topology(mesh);
+  std::vector<Solid> solids{{"ball", Shape{Sphere{0.25f}, {}}, 0.0f}};
+  for (const Vec3& x : mesh.positions) ASSERT_GT(solids[0].shape.phi(x), 0.0f);
+  ContactSet set;
+  SearchStats stats;
+  find_contacts(topo, mesh.positions, solids, ContactSettings{}, set, stats);
+  ASSERT_EQ(set.faces.size(), 1u);
+  EXPECT_TRUE(set.faces[0].active);
+  EXPECT_NEAR(set.faces[0].depth, 0.002f + 0.01f, 1e-5f);
+  for (const Contact& c : set.vertices) EXPECT_FALSE(c.active);
+}
+
+TEST(FindContacts, CullingKeepsEveryContact) {
+  GridSpec spec;
+  spec.columns = spec.rows = 24;
+  spec.center = Vec3(0.0f, 0.26f, 0.0f);
+  const ClothMesh mesh = make_grid(spec);
+  const ClothTopology topo = build_topology(mesh);
+  std::vector<Solid> solids{{"ball", Shape{Sphere{0.25f}, {}}, 0.0f}};
+  ContactSet set;
+  SearchStats stats;
+  find_contacts(topo, mesh.positions, solids, ContactSettings{}, set, stats);
+  EXPECT_GT(stats.culled, stats.elements / 2) << "most of a 1 m sheet is far from a 0.25 m sphere";
+  for (std::size_t f = 0; f < topo.triangles.size(); ++f) {
+    const Triangle& t = topo.triangles[f];
+    const SurfacePoint p = deepest_point_on_triangle(solids[0].shape, mesh.positions[t[0]], mesh.positions[t[1]],
+                                                     mesh.positions[t[2]], ContactSettings{});
+    EXPECT_EQ(set.faces[f].active, p.sdf.phi < 0.002f) << "face " << f;
+  }
+}
