@@ -1,0 +1,39 @@
+#pragma once
+// Contact response (paper Sec. 3-4): the PBD projection of C = phi(p) - thickness (eq. 2-4),
+// distributed to the element's vertices by barycentric weights and inverse masses, turned into a
+// velocity correction v_c = dp / dt_s, and applied by one of the responses:
+//   Baseline : v = v + v_c                      (the previous method; trembles at rest)
+//   Proposed : v = v_t + v_c                    (normal velocity removed whenever in contact)
+// Both apply Coulomb friction to the tangential velocity, bounded by mu |v_c| per substep, so the
+// two differ only in how they treat the normal velocity.
+#include <drape/contact_search.hpp>
+
+#include <span>
+#include <string_view>
+#include <optional>
+
+namespace drape {
+
+enum class ResponseMethod { Baseline, Proposed };
+std::string_view to_string(ResponseMethod m);
+std::optional<ResponseMethod> parse_response_method(std::string_view name);
+
+/// The one correction a vertex receives: contacts touching it are averaged, never summed (SCENES.md:
+/// a vertex shared by several contacting triangles must not get the sum of their corrections).
+struct VertexCorrection {
+  Vec3 dp = Vec3::Zero();      ///< averaged position correction
+  Vec3 normal = Vec3::Zero();  ///< unit contact normal (weighted mean of the contributing normals)
+  float friction = 0.0f;       ///< weighted mean friction coefficient of the touching solids
+  int contributions = 0;       ///< contacts averaged (0: not in contact)
+};
+
+/// Gathers, per vertex, the corrections of all active contacts that touch it. Deterministic and
+/// parallel over vertices (each vertex reads its incident elements; nothing is scattered).
+void gather_corrections(const ClothTopology& topology, std::span<const float> inv_mass, const ContactSet& contacts,
+                        const std::vector<Solid>& solids, std::span<VertexCorrection> out);
+
+/// Applies the velocity response to every corrected vertex; returns how many were corrected.
+std::size_t apply_response(ResponseMethod method, float dt_s, std::span<const VertexCorrection> corrections,
+                           std::span<Vec3> v);
+
+}  // namespace drape

@@ -1,0 +1,67 @@
+#pragma once
+// Algorithm 1 of the paper: one frame of dt is n substeps of dt_s = dt / n, each
+//   1. v += g dt_s; p = x + v dt_s              predict (pinned vertices stay)
+//   2. project the cloth constraints on p      XPBD stretch + bending, `iterations` passes
+//   3. v = (p - x) / dt_s; x = p               PBD velocity update
+//   4. collision handling                       contact search on x, response on v
+//
+// Velocities are substep velocities (x advances by v dt_s), so a release at velocity v0 stores
+// v0 - g dt_s / 2, the leapfrog start: then a free fall is exact, x0 + v0 t + g t^2 / 2 at every substep.
+#include <drape/constraints.hpp>
+#include <drape/contact_response.hpp>
+#include <drape/contact_search.hpp>
+
+#include <vector>
+
+namespace drape {
+
+struct StepSettings {
+  float dt = 0.01f;  ///< frame time step (s)
+  int substeps = 5;
+  int iterations = 1;                 ///< constraint passes per substep
+  Vec3 gravity = Vec3(0.0f, -9.81f, 0.0f);
+  float stretch_compliance = 0.0f;    ///< m/N; 0 is inextensible
+  float bend_compliance = 1e-3f;      ///< m/N of the cross-edge distance constraints
+  ResponseMethod method = ResponseMethod::Proposed;
+  ContactSettings contact;
+  float substep_dt() const { return dt / static_cast<float>(substeps); }
+};
+
+/// Sets the velocities of a state released at velocity v0 (see the leapfrog note above).
+void release(ClothState& state, const Vec3& v0, const StepSettings& settings);
+
+/// Wall time and work of the last substep, by phase (the Speed issue's split).
+struct SubstepStats {
+  double predict_s = 0, constraints_s = 0, search_s = 0, response_s = 0;
+  SearchStats search;
+  std::size_t corrected_vertices = 0;
+};
+
+class Stepper {
+ public:
+  Stepper(const ClothTopology& topology, std::vector<Solid> solids, StepSettings settings);
+
+  void substep(ClothState& state);
+  void frame(ClothState& state);  ///< `substeps` substeps
+
+  const StepSettings& settings() const { return settings_; }
+  StepSettings& settings() { return settings_; }
+  const std::vector<Solid>& solids() const { return solids_; }
+  const ClothTopology& topology() const { return topology_; }
+  const SubstepStats& last_substep() const { return stats_; }
+  /// The corrections of the last substep (for overlays and tests).
+  std::span<const VertexCorrection> corrections() const { return corrections_; }
+
+ private:
+  const ClothTopology& topology_;
+  std::vector<Solid> solids_;
+  StepSettings settings_;
+  // Scratch reused by every substep: allocated once here.
+  std::vector<float> stretch_lambda_, bend_lambda_;
+  std::vector<Vec3> predicted_;  ///< p before the constraints (for the velocity update)
+  ContactSet contacts_;
+  std::vector<VertexCorrection> corrections_;
+  SubstepStats stats_;
+};
+
+}  // namespace drape

@@ -1,0 +1,128 @@
+#include <drape/contact_response.hpp>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+namespace drape {
+
+std::string_view to_string(ResponseMethod m) {
+  switch (m) {
+    case ResponseMethod::Baseline: return "baseline";
+    case ResponseMethod::Proposed: return "proposed";
+  }
+  return "?";
+}
+
+std::optional<ResponseMethod> parse_response_method(std::string_view name) {
+  if (name == "baseline") return ResponseMethod::Baseline;
+  if (name == "proposed") return ResponseMethod::Proposed;
+  return std::nullopt;
+}
+
+namespace {
+
+/// Running sums of the contributions a vertex receives.
+struct Accumulator {
+  Vec3 dp = Vec3::Zero();
+  Vec3 normal = Vec3::Zero();
+  float friction = 0.0f, weight = 0.0f;
+  int count = 0;
+
+  /// Eq. (2)-(4) for C(x_1..x_k) = phi(sum_j w_j x_j) - thickness, grad_{x_j} C = w_j n:
+  /// dx_corner = -C w_corner m_corner^-1 n / sum_j w_j^2 m_j^-1.
+  template <std::size_t K>
+  void add(const Contact& c, const std::array<Index, K>& corners, std::size_t corner, std::span<const float> inv_mass,
+           float mu) {
+    float denom = 0.0f;
+    for (std::size_t j = 0; j < K; ++j) denom += c.weights[static_cast<Eigen::Index>(j)] *
+                                                 c.weights[static_cast<Eigen::Index>(j)] * inv_mass[corners[j]];
+    const float own = c.weights[static_cast<Eigen::Index>(corner)] * inv_mass[corners[corner]];
+    if (denom <= 0.0f || own <= 0.0f) return;
+    const float magnitude = c.depth * own / denom;
+    dp += magnitude * c.normal;
+    normal += magnitude * c.normal;
+    friction += magnitude * mu;
+    weight += magnitude;
+    ++count;
+  }
+};
+
+}  // namespace
+
+void gather_corrections(const ClothTopology& topology, std::span<const float> inv_mass, const ContactSet& contacts,
+                        const std::vector<Solid>& solids, std::span<VertexCorrection> out) {
+  const std::size_t ns = contacts.solid_count;
+  if (ns == 0) {
+    std::fill(out.begin(), out.end(), VertexCorrection{});
+    return;
+  }
+  const std::size_t nf = contacts.faces.size() / ns, ne = contacts.edges.size() / ns,
+                    nv = contacts.vertices.size() / ns;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, out.size(), 1024), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      Accumulator acc;
+      for (std::size_t s = 0; s < ns; ++s) {
+        const float mu = solids[s].friction;
+        if (nf > 0) {
+          for (std::size_t k = topology.vertex_faces.offsets[i]; k < topology.vertex_faces.offsets[i + 1]; ++k) {
+            const Incidence inc = topology.vertex_faces.entries[k];
+            const Contact& c = contacts.faces[s * nf + inc.element];
+            if (c.active) acc.add(c, topology.triangles[inc.element], inc.corner, inv_mass, mu);
+          }
+        }
+        if (ne > 0) {
+          for (std::size_t k = topology.vertex_edges.offsets[i]; k < topology.vertex_edges.offsets[i + 1]; ++k) {
+            const Incidence inc = topology.vertex_edges.entries[k];
+            const Contact& c = contacts.edges[s * ne + inc.element];
+            if (c.active) acc.add(c, topology.edges[inc.element], inc.corner, inv_mass, mu);
+          }
+        }
+        if (nv > 0) {
+          const Contact& c = contacts.vertices[s * nv + i];
+          if (c.active) acc.add(c, std::array<Index, 1>{static_cast<Index>(i)}, 0, inv_mass, mu);
+        }
+      }
+      VertexCorrection& vc = out[i];
+      vc.contributions = acc.count;
+      if (acc.count == 0) {
+        vc.dp = vc.normal = Vec3::Zero();
+        vc.friction = 0.0f;
+        continue;
+      }
+      vc.dp = acc.dp / static_cast<float>(acc.count);
+      const float nn = acc.normal.norm();
+      vc.normal = nn > 0.0f ? Vec3(acc.normal / nn) : Vec3::UnitY();
+      vc.friction = acc.friction / acc.weight;
+    }
+  });
+}
+
+std::size_t apply_response(ResponseMethod method, float dt_s, std::span<const VertexCorrection> corrections,
+                           std::span<Vec3> v) {
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, v.size(), 1024), std::size_t{0},
+      [&](const auto& range, std::size_t corrected) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+          const VertexCorrection& c = corrections[i];
+          if (c.contributions == 0) continue;
+          ++corrected;
+          const Vec3 v_c = c.dp / dt_s;
+          const Vec3& n = c.normal;
+          Vec3 vi = v[i];
+          // Proposed: keep only the tangential part, v = v_t + v_c.
+          if (method == ResponseMethod::Proposed) vi -= vi.dot(n) * n;
+          // Coulomb friction: the normal impulse of this substep is |v_c|, so the tangential
+          // velocity may change by at most mu |v_c| (static when it would stop, kinetic otherwise).
+          const Vec3 v_t = vi - vi.dot(n) * n;
+          const float vt_len = v_t.norm();
+          const float max_change = c.friction * v_c.norm();
+          vi -= vt_len <= max_change ? v_t : Vec3(v_t * (max_change / vt_len));
+          v[i] = vi + v_c;
+        }
+        return corrected;
+      },
+      std::plus<>());
+}
+
+}  // namespace drape

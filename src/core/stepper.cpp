@@ -1,0 +1,88 @@
+#include <drape/stepper.hpp>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+
+namespace drape {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+template <class F>
+void parallel_vertices(std::size_t n, F&& f) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 2048), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) f(i);
+  });
+}
+
+}  // namespace
+
+void release(ClothState& state, const Vec3& v0, const StepSettings& settings) {
+  const Vec3 start = v0 - 0.5f * settings.substep_dt() * settings.gravity;
+  for (std::size_t i = 0; i < state.size(); ++i) state.v[i] = state.inv_mass[i] > 0.0f ? start : Vec3::Zero();
+}
+
+Stepper::Stepper(const ClothTopology& topology, std::vector<Solid> solids, StepSettings settings)
+    : topology_(topology),
+      solids_(std::move(solids)),
+      settings_(settings),
+      stretch_lambda_(topology.stretch.constraints.size()),
+      bend_lambda_(topology.bending.constraints.size()),
+      predicted_(topology.vertex_count),
+      corrections_(topology.vertex_count) {}
+
+void Stepper::substep(ClothState& s) {
+  const float h = settings_.substep_dt();
+  const Vec3 g = settings_.gravity;
+  auto t0 = Clock::now();
+
+  // 1. Predict: v += g dt_s; p = x + v dt_s. Pinned vertices (inverse mass 0) stay where they are.
+  parallel_vertices(s.size(), [&](std::size_t i) {
+    if (s.inv_mass[i] > 0.0f) s.v[i] += h * g;
+    s.p[i] = s.x[i] + h * s.v[i];
+    predicted_[i] = s.p[i];
+  });
+  stats_.predict_s = seconds_since(t0);
+
+  // 2. Project the cloth constraints on p (XPBD: multipliers restart every substep).
+  t0 = Clock::now();
+  std::fill(stretch_lambda_.begin(), stretch_lambda_.end(), 0.0f);
+  std::fill(bend_lambda_.begin(), bend_lambda_.end(), 0.0f);
+  for (int it = 0; it < settings_.iterations; ++it) {
+    project_group(topology_.stretch, s.p, s.inv_mass, settings_.stretch_compliance, h, stretch_lambda_);
+    project_group(topology_.bending, s.p, s.inv_mass, settings_.bend_compliance, h, bend_lambda_);
+  }
+  stats_.constraints_s = seconds_since(t0);
+
+  // 3. v = (p - x) / dt_s; x = p. Evaluated as v + (p - p_predicted) / dt_s, the same value in exact
+  // arithmetic: in float32 the difference of two positions metres from the origin loses ~1e-4 m/s
+  // per substep, while the constraint correction alone is small and exact when nothing corrects it.
+  t0 = Clock::now();
+  parallel_vertices(s.size(), [&](std::size_t i) {
+    s.v[i] += (s.p[i] - predicted_[i]) / h;
+    s.x[i] = s.p[i];
+  });
+  stats_.predict_s += seconds_since(t0);
+
+  // 4. Collision handling: deepest points of faces, edges and vertices, then the velocity response.
+  t0 = Clock::now();
+  find_contacts(topology_, s.x, solids_, settings_.contact, contacts_, stats_.search);
+  stats_.search_s = seconds_since(t0);
+
+  t0 = Clock::now();
+  gather_corrections(topology_, s.inv_mass, contacts_, solids_, corrections_);
+  stats_.corrected_vertices = apply_response(settings_.method, h, corrections_, s.v);
+  stats_.response_s = seconds_since(t0);
+}
+
+void Stepper::frame(ClothState& state) {
+  for (int k = 0; k < settings_.substeps; ++k) substep(state);
+}
+
+}  // namespace drape
