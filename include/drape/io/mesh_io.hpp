@@ -1,0 +1,29 @@
+#pragma once
+// Triangle meshes in and out: OBJ in (tinyobjloader), OBJ and PLY out. Writes are atomic (a
+// temporary file in the same folder, then a rename), so a reader never sees half a mesh.
+#include <drape/cloth.hpp>
+
+#include <filesystem>
+#include <span>
+#include <stdexcept>
+#include <string>
+
+namespace drape::io {
+
+/// A mesh file that cannot be used; what() is one line naming the file (and line, where known).
+class MeshError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Reads a triangle mesh (polygons are fan-triangulated). Throws MeshError on a missing or
+/// unreadable file, no faces, indices out of range or non-finite coordinates.
+ClothMesh read_obj(const std::filesystem::path& file);
+
+enum class MeshFormat { Obj, Ply };
+void write_mesh(const std::filesystem::path& file, MeshFormat format, std::span<const Vec3> positions,
+                std::span<const Triangle> triangles);
+/// Writes `text` to `file` atomically.
+void write_file_atomic(const std::filesystem::path& file, std::string_view text);
+
+}  // namespace drape::io
