@@ -1,0 +1,115 @@
+// Micro-benchmarks of the hot kernels: SDF samples, the deepest point of one triangle per solid
+// type, one constraint pass, one whole substep. Run: build/release/bench/drape_bench
+#include <drape/stepper.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+using namespace drape;
+
+namespace {
+
+Shape shape_of(int kind) {
+  switch (kind) {
+    case 0: return {Plane{}, {}};
+    case 1: return {Sphere{0.25f}, {}};
+    case 2: return {Box{Vec3(0.3f, 0.05f, 0.3f)}, {}};
+    case 3: return {Torus{0.3f, 0.1f}, {}};
+    default: return {Cylinder{0.25f, 0.2f}, {}};
+  }
+}
+const char* name_of(int kind) {
+  static const char* names[] = {"plane", "sphere", "box", "torus", "cylinder"};
+  return names[kind];
+}
+
+/// Cloth-sized triangles (about 3 cm) straddling the surface of the shape.
+std::vector<std::array<Vec3, 3>> triangles_on(const Shape& shape, std::size_t count) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  std::vector<std::array<Vec3, 3>> out;
+  while (out.size() < count) {
+    const Vec3 x(u(rng), u(rng), u(rng));
+    const SdfSample s = shape.sample(x);
+    const Vec3 c = x - s.phi * s.grad;
+    out.push_back({c + 0.02f * Vec3(u(rng), u(rng), u(rng)), c + 0.02f * Vec3(u(rng), u(rng), u(rng)),
+                   c + 0.02f * Vec3(u(rng), u(rng), u(rng))});
+  }
+  return out;
+}
+
+void BM_SdfSample(benchmark::State& state) {
+  const Shape shape = shape_of(static_cast<int>(state.range(0)));
+  state.SetLabel(name_of(static_cast<int>(state.range(0))));
+  std::vector<Vec3> points;
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(-0.5f, 0.5f);
+  for (int i = 0; i < 1024; ++i) points.emplace_back(u(rng), u(rng), u(rng));
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(shape.sample(points[k++ & 1023]));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_SdfSample)->DenseRange(0, 4);
+
+void BM_DeepestPointOnTriangle(benchmark::State& state) {
+  const Shape shape = shape_of(static_cast<int>(state.range(0)));
+  const bool closed_form = state.range(1) != 0;
+  state.SetLabel(std::string(name_of(static_cast<int>(state.range(0)))) + (closed_form ? " closed form" : " descent"));
+  const auto tris = triangles_on(shape, 1024);
+  ContactSettings settings;
+  settings.closed_form = closed_form;
+  std::size_t k = 0, iterations = 0;
+  for (auto _ : state) {
+    const auto& t = tris[k++ & 1023];
+    const SurfacePoint p = deepest_point_on_triangle(shape, t[0], t[1], t[2], settings);
+    iterations += static_cast<std::size_t>(p.iterations);
+    benchmark::DoNotOptimize(p);
+  }
+  state.counters["descent_iterations"] =
+      benchmark::Counter(static_cast<double>(iterations), benchmark::Counter::kAvgIterations);
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_DeepestPointOnTriangle)->Args({0, 1})->Args({0, 0})->Args({1, 1})->Args({1, 0})->Args({2, 0})->Args({3, 0});
+
+struct SheetOnSphere {
+  ClothMesh mesh;
+  ClothTopology topology;
+  ClothState state;
+  StepSettings settings;
+  std::vector<Solid> solids{{"ball", Shape{Sphere{0.25f}, {}}, 0.5f}};
+  explicit SheetOnSphere(int n) {
+    GridSpec spec;
+    spec.columns = spec.rows = n;
+    spec.center = Vec3(0, 0.26f, 0);
+    mesh = make_grid(spec);
+    topology = build_topology(mesh);
+    state = make_state(mesh, {}, {});
+  }
+};
+
+void BM_StretchPass(benchmark::State& state) {
+  SheetOnSphere s(static_cast<int>(state.range(0)));
+  std::vector<float> lambda(s.topology.stretch.constraints.size());
+  for (auto _ : state) {
+    project_group(s.topology.stretch, s.state.p, s.state.inv_mass, 0.0f, 0.002f, lambda);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.topology.stretch.constraints.size()));
+}
+BENCHMARK(BM_StretchPass)->Arg(32)->Arg(64)->Arg(128);
+
+void BM_Substep(benchmark::State& state) {
+  SheetOnSphere s(static_cast<int>(state.range(0)));
+  Stepper stepper(s.topology, s.solids, s.settings);
+  for (int k = 0; k < 200; ++k) stepper.substep(s.state);  // let the sheet land first
+  for (auto _ : state) stepper.substep(s.state);
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.state.size()));
+}
+BENCHMARK(BM_Substep)->Arg(32)->Arg(64)->Arg(128)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

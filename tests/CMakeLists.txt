@@ -1,0 +1,23 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Tests read shared data (meshes) from ../shared beside the checkout, and scenes from the project.
+set(DRAPE_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "The shared reference folder")
+
+function(drape_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE drape_io GTest::gtest_main drape_warnings)
+  target_compile_definitions(${name} PRIVATE
+    DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    DRAPE_SHARED_DIR="${DRAPE_SHARED_DIR}"
+    DRAPE_BINARY="$<TARGET_FILE:drape>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+drape_test(test_sdf test_sdf.cpp)
+drape_test(test_cloth test_cloth.cpp)
+drape_test(test_contact_search test_contact_search.cpp)
+drape_test(test_physics test_physics.cpp)
+drape_test(test_scene test_scene.cpp)
+drape_test(test_mesh_io test_mesh_io.cpp)
+drape_test(test_cli test_cli.cpp)

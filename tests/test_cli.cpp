@@ -1,0 +1,142 @@
+// The drape command line end to end: run, outputs, refusals and exit codes.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string output;  // stdout and stderr
+};
+
+Result drape(const std::string& args) {
+  const std::string cmd = std::string(DRAPE_BINARY) + " " + args + " 2>&1";
+  Result r{-1, ""};
+  if (FILE* p = popen(cmd.c_str(), "r")) {
+    std::array<char, 4096> buf{};
+    while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) r.output.append(buf.data(), n);
+    const int status = pclose(p);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  return r;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("drape-cli-" + std::to_string(std::random_device{}()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+  const std::string scenes_ = std::string(DRAPE_SOURCE_DIR) + "/scenes/";
+};
+
+nlohmann::json read_json(const fs::path& file) {
+  std::ifstream in(file);
+  return nlohmann::json::parse(in);
+}
+
+}  // namespace
+
+TEST_F(Cli, HelpAndVersion) {
+  const Result help = drape("--help");
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.output.find("run"), std::string::npos);
+  const Result run_help = drape("run --help");
+  EXPECT_EQ(run_help.code, 0);
+  for (const char* option : {"--method", "--out", "--frames", "--seconds", "--format", "--threads", "--set", "--quiet",
+                             "--force"})
+    EXPECT_NE(run_help.output.find(option), std::string::npos) << option;
+  const Result version = drape("--version");
+  EXPECT_EQ(version.code, 0);
+  EXPECT_NE(version.output.find("drape "), std::string::npos);
+}
+
+TEST_F(Cli, RunWritesFramesMetricsAndSummary) {
+  const fs::path out = dir_ / "plane";
+  const Result r = drape("run " + scenes_ + "plane.json --method baseline --frames 20 --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out / "frames" / "00000.obj"));
+  EXPECT_TRUE(fs::exists(out / "frames" / "00020.obj"));
+  EXPECT_FALSE(fs::exists(out / "frames" / "00021.obj"));
+  const nlohmann::json summary = read_json(out / "summary.json");
+  EXPECT_EQ(summary["method"], "baseline");
+  EXPECT_EQ(summary["scene"], "plane");
+  EXPECT_EQ(summary["frames"], 20);
+  EXPECT_EQ(summary["substeps"], 5);
+  EXPECT_EQ(summary["N"], 32);
+  for (const char* metric : {"ms_per_frame", "max_penetration", "jitter_rms", "normal_std", "normal_speed_rms",
+                             "slide_accel", "slide_accel_ratio", "max_strain"})
+    EXPECT_TRUE(summary["metrics"].contains(metric)) << metric;
+  std::ifstream csv(out / "metrics.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "t,mean_displacement,centre_y,contacts,penetration");
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 20 * 5);
+  EXPECT_EQ(read_json(out / "scene.json")["method"], "baseline");
+}
+
+TEST_F(Cli, BuiltInDefaultSceneAndPly) {
+  const fs::path out = dir_ / "default";
+  const Result r = drape("run --seconds 0.05 --format ply --quiet --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(r.output.empty()) << "--quiet prints nothing: " << r.output;
+  EXPECT_TRUE(fs::exists(out / "frames" / "00005.ply"));
+  EXPECT_EQ(read_json(out / "summary.json")["scene"], "default");
+}
+
+TEST_F(Cli, SetOverridesAnyField) {
+  const fs::path out = dir_ / "n8";
+  const Result r = drape("run " + scenes_ + "sphere.json --frames 2 --set cloth.resolution=8 --set solids.0.friction=0.3 "
+                         "--out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(read_json(out / "summary.json")["vertices"], 64);
+  EXPECT_EQ(read_json(out / "scene.json")["solids"][0]["friction"], 0.3);
+}
+
+TEST_F(Cli, RefusesANonEmptyOutputDirectoryUnlessForced) {
+  const fs::path out = dir_ / "busy";
+  fs::create_directories(out);
+  std::ofstream(out / "keep.txt") << "user data";
+  const Result refused = drape("run " + scenes_ + "plane.json --frames 2 --out " + out.string());
+  EXPECT_EQ(refused.code, 2);
+  EXPECT_NE(refused.output.find("not empty"), std::string::npos) << refused.output;
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+  const Result forced = drape("run " + scenes_ + "plane.json --frames 2 --force --out " + out.string());
+  EXPECT_EQ(forced.code, 0) << forced.output;
+  EXPECT_TRUE(fs::exists(out / "summary.json"));
+}
+
+TEST_F(Cli, BadSceneExitsWithTwoAndWritesNothing) {
+  const fs::path scene = dir_ / "bad.json";
+  std::ofstream(scene) << R"({"solids": [{"type": "sphere", "radius": -1}]})";
+  const fs::path out = dir_ / "bad-out";
+  const Result r = drape("run " + scene.string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("solids.0.radius"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(Cli, BadOptionsExitWithTwo) {
+  EXPECT_EQ(drape("run --method sideways").code, 2);
+  EXPECT_EQ(drape("run --frames -3").code, 2);
+  EXPECT_EQ(drape("run --frames 3 --seconds 1").code, 2);
+  EXPECT_EQ(drape("run --no-such-option").code, 2);
+  EXPECT_EQ(drape("run " + (dir_ / "missing.json").string()).code, 2);
+  EXPECT_EQ(drape("run --set cloth.resolution=zero --out " + (dir_ / "x").string()).code, 2);
+  EXPECT_FALSE(fs::exists(dir_ / "x"));
+}
