@@ -55,16 +55,20 @@ target_compile_definitions(drape_io PRIVATE DRAPE_VERSION="${PROJECT_VERSION}")
 
 if(DRAPE_BUILD_APPS)
   find_package(CLI11 REQUIRED)
-  add_executable(drape apps/drape/main.cpp apps/drape/progress.cpp)
+  add_executable(drape apps/drape/main.cpp apps/drape/run_command.cpp apps/drape/progress.cpp)
   target_link_libraries(drape PRIVATE drape_io CLI11::CLI11 drape_warnings)
   target_compile_definitions(drape PRIVATE DRAPE_VERSION="${PROJECT_VERSION}")
   set_target_properties(drape PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
   install(TARGETS drape RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 
+add_executable(drape_example_minimal examples/minimal.cpp)
+target_link_libraries(drape_example_minimal PRIVATE drape_core drape_warnings)
+
 if(DRAPE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  add_test(NAME example_minimal COMMAND drape_example_minimal)
 endif()
 
 if(DRAPE_BUILD_BENCHMARKS)

@@ -1,0 +1,122 @@
+// `drape run`: simulate a scene and write its run directory (see drape/io/run.hpp).
+#include "commands.hpp"
+#include "progress.hpp"
+
+#include <drape/io/run.hpp>
+#include <drape/io/scene.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <optional>
+
+namespace drape::cli {
+namespace {
+struct RunArgs {
+  std::string scene_file;
+  std::optional<std::string> method, format;
+  std::string out_dir;
+  std::optional<int> frames;
+  std::optional<double> seconds;
+  int threads = 0;
+  std::vector<std::string> overrides;
+  bool quiet = false, force = false;
+};
+
+/// Command-line choices become part of the scene document, so scene.json records what was run
+/// and the scene validation checks them like any other field.
+std::vector<std::string> command_line_overrides(const RunArgs& a) {
+  std::vector<std::string> out = a.overrides;
+  if (a.method) out.push_back("method=\"" + *a.method + "\"");
+  if (a.format) out.push_back("output.format=\"" + *a.format + "\"");
+  return out;
+}
+
+drape::io::Scene load(const RunArgs& a) {
+  const auto overrides = command_line_overrides(a);
+  drape::io::Scene scene =
+      a.scene_file.empty() ? drape::io::load_builtin_scene(overrides) : drape::io::load_scene(a.scene_file, overrides);
+  if (a.frames || a.seconds) {
+    scene.frames = a.frames ? *a.frames : static_cast<int>(std::lround(*a.seconds / scene.step.dt));
+    if (scene.frames < 1) throw CLI::ValidationError("--seconds", "runs no frame at this time step");
+    scene.document.erase("duration");
+    scene.document["frames"] = scene.frames;
+  }
+  return scene;
+}
+
+void print_summary(const drape::io::Scene& scene, const drape::io::RunResult& r, const std::string& out_dir) {
+  const auto& m = r.metrics;
+  auto opt = [](const std::optional<float>& v) {
+    char text[32];
+    if (!v) return std::string("n/a");
+    std::snprintf(text, sizeof text, "%.3g", static_cast<double>(*v));
+    return std::string(text);
+  };
+  std::printf("%s: %s, N=%d, %d substeps, %d threads\n", scene.name.c_str(),
+              std::string(drape::to_string(scene.step.method)).c_str(), scene.cloth.grid_columns,
+              scene.step.substeps, r.threads);
+  std::printf("  %d frames (%.2f s simulated) in %.2f s, %.3f ms per frame (median)\n", r.frames,
+              r.frames * static_cast<double>(scene.step.dt), r.wall_s, r.ms_per_frame);
+  std::printf("  max_penetration %.3g m  jitter_rms %s m  normal_std %s m  max_strain %.3g", m.max_penetration,
+              opt(m.jitter_rms).c_str(), opt(m.normal_std).c_str(), m.max_strain);
+  if (m.slide_accel_ratio) std::printf("  slide_accel_ratio %s", opt(m.slide_accel_ratio).c_str());
+  std::printf("\n");
+  if (!out_dir.empty()) std::printf("  wrote %s/ (frames/, metrics.csv, summary.json)\n", out_dir.c_str());
+}
+
+int run_command(const RunArgs& a) {
+  drape::io::Scene scene;
+  std::string out_dir;
+  try {
+    scene = load(a);
+    out_dir = a.out_dir.empty() ? "out/" + scene.name : a.out_dir;
+    drape::io::prepare_output_dir(out_dir, a.force);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "drape run: %s\n", e.what());
+    return kExitBadInput;
+  }
+  drape::cli::ProgressBar progress(stderr, !a.quiet);
+  drape::io::RunOptions options;
+  options.out_dir = out_dir;
+  options.force = a.force;
+  options.threads = a.threads;
+  options.on_frame = [&](int done, int total) { progress.update(done, total); };
+  try {
+    const drape::io::RunResult result = drape::io::run_scene(scene, options);
+    progress.finish();
+    if (!a.quiet) print_summary(scene, result, out_dir);
+  } catch (const std::exception& e) {
+    progress.finish();
+    std::fprintf(stderr, "drape run: %s\n", e.what());
+    return kExitFailure;
+  }
+  return kExitSuccess;
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* run = app.add_subcommand("run", "Simulate a JSON scene and write meshes, metrics.csv and summary.json");
+  run->add_option("scene", args->scene_file, "Scene file (JSON, see docs/scenes.md); the built-in default scene if none")
+      ->check(CLI::ExistingFile);
+  run->add_option("--method,-m", args->method, "Contact response: baseline (v = v + v_c) or proposed (v = v_t + v_c)")
+      ->check(CLI::IsMember({"baseline", "proposed"}));
+  run->add_option("--out,-o", args->out_dir, "Output directory (default: out/<scene name>)");
+  auto* frames = run->add_option("--frames", args->frames, "Frames to simulate (overrides the scene's duration)")
+                     ->check(CLI::PositiveNumber);
+  run->add_option("--seconds", args->seconds, "Seconds to simulate (overrides the scene's duration)")
+      ->check(CLI::PositiveNumber)
+      ->excludes(frames);
+  run->add_option("--format", args->format, "Mesh format of the frames")->check(CLI::IsMember({"obj", "ply"}));
+  run->add_option("--threads,-j", args->threads, "Worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+  run->add_option("--set", args->overrides, "Override a scene field: KEY=VALUE, KEY a dotted path (cloth.resolution=64)")
+      ->type_name("KEY=VALUE");
+  run->add_flag("--quiet,-q", args->quiet, "No progress bar and no summary");
+  run->add_flag("--force,-f", args->force, "Write into a non-empty output directory");
+
+  run->final_callback([args, &exit_code] { exit_code = run_command(*args); });
+}
+
+}  // namespace drape::cli
