@@ -15,6 +15,8 @@
 namespace drape {
 
 enum class ResponseMethod { Baseline, Proposed };
+/// Every response, in the order reports list them.
+std::span<const ResponseMethod> all_response_methods();
 std::string_view to_string(ResponseMethod m);
 std::optional<ResponseMethod> parse_response_method(std::string_view name);
 

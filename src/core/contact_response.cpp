@@ -6,6 +6,11 @@
 
 namespace drape {
 
+std::span<const ResponseMethod> all_response_methods() {
+  static constexpr ResponseMethod methods[] = {ResponseMethod::Baseline, ResponseMethod::Proposed};
+  return methods;
+}
+
 std::string_view to_string(ResponseMethod m) {
   switch (m) {
     case ResponseMethod::Baseline: return "baseline";
