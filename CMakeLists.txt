@@ -32,6 +32,7 @@ add_library(drape_core
   src/core/constraints.cpp
   src/core/contact_search.cpp
   src/core/contact_response.cpp
+  src/core/contact_projection.cpp
   src/core/stepper.cpp
   src/core/metrics.cpp)
 add_library(drape::core ALIAS drape_core)

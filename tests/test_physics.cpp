@@ -172,3 +172,49 @@ TEST(Scenes, ClothEndsOnTheSolidsWithBothResponses) {
     }
   }
 }
+
+// ---- the stable response (docs/contact.md) ----
+
+// The position-level contacts end every substep outside the solid: on the sphere, where the
+// paper's responses let tension pull the wrapped cloth millimetres in, nothing penetrates.
+TEST(Stable, HoldsTheWrappedSheetOutsideTheSphere) {
+  const io::RunResult& stable = run("sphere", "stable");
+  const io::RunResult& proposed = run("sphere", "proposed");
+  EXPECT_LE(stable.metrics.max_penetration, 1e-4f)
+      << "stable " << stable.metrics.max_penetration << " m, proposed " << proposed.metrics.max_penetration << " m";
+  EXPECT_GT(proposed.metrics.max_penetration, 1e-4f) << "the sphere scene must exercise the difference";
+  const io::RunResult& table = run("table", "stable");
+  EXPECT_LE(table.metrics.max_penetration, 1e-4f) << "table: " << table.metrics.max_penetration << " m";
+}
+
+TEST(Stable, NoWorseThanProposedWhereProposedRests) {
+  for (const char* name : {"plane", "incline", "incline_friction"}) {
+    const io::RunResult& s = run(name, "stable");
+    const io::RunResult& p = run(name, "proposed");
+    ASSERT_TRUE(s.metrics.jitter_rms && p.metrics.jitter_rms) << name;
+    EXPECT_LE(*s.metrics.jitter_rms, std::max(1.01f * *p.metrics.jitter_rms, 1e-9f))
+        << name << ": stable " << *s.metrics.jitter_rms << " m, proposed " << *p.metrics.jitter_rms << " m";
+    EXPECT_LE(s.metrics.max_penetration, std::max(1.01f * p.metrics.max_penetration, 1e-9f)) << name;
+    if (p.metrics.slide_accel_ratio) {
+      ASSERT_TRUE(s.metrics.slide_accel_ratio.has_value()) << name;
+      EXPECT_NEAR(*s.metrics.slide_accel_ratio, 1.0f, 0.01f) << name;
+    }
+  }
+}
+
+// Adding the stable response must not change the paper's two: their sphere metrics are pinned to the
+// values they had before it existed (relative 1e-5, for compilers that round differently).
+TEST(Stable, BaselineAndProposedUnchanged) {
+  struct Expected {
+    const char* method;
+    float jitter_rms, max_penetration, max_strain, normal_std;
+  };
+  for (const Expected& e : {Expected{"baseline", 0.00011809439f, 0.0017686933f, 0.14390159f, 0.0007240007f},
+                            Expected{"proposed", 5.9680126e-05f, 0.00038430095f, 0.13887203f, 0.000534943f}}) {
+    const MetricsSummary& m = run("sphere", e.method).metrics;
+    EXPECT_NEAR(*m.jitter_rms, e.jitter_rms, 1e-5f * e.jitter_rms) << e.method;
+    EXPECT_NEAR(m.max_penetration, e.max_penetration, 1e-5f * e.max_penetration) << e.method;
+    EXPECT_NEAR(m.max_strain, e.max_strain, 1e-5f * e.max_strain) << e.method;
+    EXPECT_NEAR(*m.normal_std, e.normal_std, 1e-5f * e.normal_std) << e.method;
+  }
+}

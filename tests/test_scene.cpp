@@ -543,7 +543,7 @@ TEST_F(SceneFiles, UnknownMethod) {
   json scene = small_scene();
   scene["method"] = "proposd";
   expect_error(write_json("method.json", scene), "method",
-               "unknown method 'proposd' (did you mean 'proposed'? valid: baseline, proposed)");
+               "unknown method 'proposd' (did you mean 'proposed'? valid: baseline, proposed, stable)");
 }
 
 TEST_F(SceneFiles, MissingSceneFile) {

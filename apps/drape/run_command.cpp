@@ -101,8 +101,12 @@ void add_run_command(CLI::App& app, int& exit_code) {
   CLI::App* run = app.add_subcommand("run", "Simulate a JSON scene and write meshes, metrics.csv and summary.json");
   run->add_option("scene", args->scene_file, "Scene file (JSON, see docs/scenes.md); the built-in default scene if none")
       ->check(CLI::ExistingFile);
-  run->add_option("--method,-m", args->method, "Contact response: baseline (v = v + v_c) or proposed (v = v_t + v_c)")
-      ->check(CLI::IsMember({"baseline", "proposed"}));
+  std::vector<std::string> methods;
+  for (ResponseMethod m : all_response_methods()) methods.emplace_back(to_string(m));
+  run->add_option("--method,-m", args->method,
+                  "Contact response: baseline (v = v + v_c), proposed (v = v_t + v_c) or stable (proposed plus "
+                  "position-level contacts inside the solve)")
+      ->check(CLI::IsMember(methods));
   run->add_option("--out,-o", args->out_dir, "Output directory (default: out/<scene name>)");
   auto* frames = run->add_option("--frames", args->frames, "Frames to simulate (overrides the scene's duration)")
                      ->check(CLI::PositiveNumber);

@@ -63,6 +63,7 @@ struct ClothTopology {
   std::size_t vertex_count = 0;
   std::vector<Triangle> triangles;
   std::vector<Edge> edges;  ///< unique undirected mesh edges
+  std::vector<float> edge_rest;  ///< rest length of each edge
   ConstraintGroup stretch;  ///< one distance constraint per mesh edge
   /// Bending as cross-edge distance: for two triangles sharing an edge, a soft distance constraint
   /// between the two vertices opposite that edge (as in Ten Minute Physics and Mueller et al. 2007).

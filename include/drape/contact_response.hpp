@@ -4,8 +4,10 @@
 // velocity correction v_c = dp / dt_s, and applied by one of the responses:
 //   Baseline : v = v + v_c                      (the previous method; trembles at rest)
 //   Proposed : v = v_t + v_c                    (normal velocity removed whenever in contact)
-// Both apply Coulomb friction to the tangential velocity, bounded by mu |v_c| per substep, so the
-// two differ only in how they treat the normal velocity.
+//   Stable   : Proposed, plus the contacts projected on positions inside the constraint solve
+//              (drape's extension, see contact_projection.hpp and docs/contact.md)
+// All apply Coulomb friction to the tangential velocity, bounded by mu |v_c| per substep, so
+// baseline and proposed differ only in how they treat the normal velocity.
 #include <drape/contact_search.hpp>
 
 #include <span>
@@ -14,7 +16,7 @@
 
 namespace drape {
 
-enum class ResponseMethod { Baseline, Proposed };
+enum class ResponseMethod { Baseline, Proposed, Stable };
 /// Every response, in the order reports list them.
 std::span<const ResponseMethod> all_response_methods();
 std::string_view to_string(ResponseMethod m);

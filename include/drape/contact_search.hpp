@@ -24,6 +24,9 @@ struct ContactSettings {
   bool edges = true;             ///< search mesh edges
   bool vertices = true;          ///< test vertices
   bool closed_form = true;       ///< use the closed-form deepest point where the solid has one
+  /// Elements with phi < thickness + margin are reported too (as found, not yet active): the
+  /// `stable` response re-evaluates them on the predicted positions inside the constraint solve.
+  float margin = 0.0f;
 };
 
 /// A point of a triangle (or segment) with its barycentric weights and the field there.
@@ -52,8 +55,9 @@ SurfacePoint descend_on_triangle(const Shape& shape, const Vec3& a, const Vec3& 
 struct Contact {
   Vec3 weights = Vec3::Zero();  ///< barycentric weights of the contact point over the element's corners
   Vec3 normal = Vec3::UnitY();  ///< grad phi at the contact point
-  float depth = 0.0f;           ///< -C = thickness - phi(p) > 0 when active
-  bool active = false;
+  float depth = 0.0f;           ///< -C = thickness - phi(p); the constraint is violated when > 0
+  bool found = false;           ///< the element came within thickness + margin of the solid
+  bool active() const { return found && depth > 0.0f; }
 };
 
 /// The result of one search: a slot per (solid, element), slot = solid * element_count + element.

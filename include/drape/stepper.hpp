@@ -5,9 +5,15 @@
 //   3. v = (p - x) / dt_s; x = p               PBD velocity update
 //   4. collision handling                       contact search on x, response on v
 //
+// The `stable` response adds, inside step 2 after the cloth constraints, the contacts found by the
+// previous substep's search (within a speculative margin) projected on p with position-level
+// friction, so the substep ends outside the solids. Step 4 then runs as for `proposed` and catches
+// whatever the margin missed.
+//
 // Velocities are substep velocities (x advances by v dt_s), so a release at velocity v0 stores
 // v0 - g dt_s / 2, the leapfrog start: then a free fall is exact, x0 + v0 t + g t^2 / 2 at every substep.
 #include <drape/constraints.hpp>
+#include <drape/contact_projection.hpp>
 #include <drape/contact_response.hpp>
 #include <drape/contact_search.hpp>
 
@@ -61,6 +67,8 @@ class Stepper {
   std::vector<Vec3> predicted_;  ///< p before the constraints (for the velocity update)
   ContactSet contacts_;
   std::vector<VertexCorrection> corrections_;
+  void project_contacts_on_p(ClothState& state);  ///< stable: contacts inside the constraint solve
+  float speculative_margin(const ClothState& state) const;
   SubstepStats stats_;
 };
 

@@ -117,7 +117,8 @@ ClothTopology build_topology(const ClothMesh& mesh) {
       auto [it, inserted] = edge_uses.try_emplace(edge_key(a, b), EdgeUse{static_cast<Index>(topo.edges.size()), opposite});
       if (inserted) {
         topo.edges.push_back({std::min(a, b), std::max(a, b)});
-        stretch.push_back({a, b, (x[a] - x[b]).norm()});
+        topo.edge_rest.push_back((x[a] - x[b]).norm());
+        stretch.push_back({a, b, topo.edge_rest.back()});
       } else if (!it->second.shared) {
         it->second.shared = true;
         const Index o = it->second.opposite;

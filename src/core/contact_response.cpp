@@ -7,7 +7,8 @@
 namespace drape {
 
 std::span<const ResponseMethod> all_response_methods() {
-  static constexpr ResponseMethod methods[] = {ResponseMethod::Baseline, ResponseMethod::Proposed};
+  static constexpr ResponseMethod methods[] = {ResponseMethod::Baseline, ResponseMethod::Proposed,
+                                               ResponseMethod::Stable};
   return methods;
 }
 
@@ -15,6 +16,7 @@ std::string_view to_string(ResponseMethod m) {
   switch (m) {
     case ResponseMethod::Baseline: return "baseline";
     case ResponseMethod::Proposed: return "proposed";
+    case ResponseMethod::Stable: return "stable";
   }
   return "?";
 }
@@ -22,6 +24,7 @@ std::string_view to_string(ResponseMethod m) {
 std::optional<ResponseMethod> parse_response_method(std::string_view name) {
   if (name == "baseline") return ResponseMethod::Baseline;
   if (name == "proposed") return ResponseMethod::Proposed;
+  if (name == "stable") return ResponseMethod::Stable;
   return std::nullopt;
 }
 
@@ -73,19 +76,19 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
           for (std::size_t k = topology.vertex_faces.offsets[i]; k < topology.vertex_faces.offsets[i + 1]; ++k) {
             const Incidence inc = topology.vertex_faces.entries[k];
             const Contact& c = contacts.faces[s * nf + inc.element];
-            if (c.active) acc.add(c, topology.triangles[inc.element], inc.corner, inv_mass, mu);
+            if (c.active()) acc.add(c, topology.triangles[inc.element], inc.corner, inv_mass, mu);
           }
         }
         if (ne > 0) {
           for (std::size_t k = topology.vertex_edges.offsets[i]; k < topology.vertex_edges.offsets[i + 1]; ++k) {
             const Incidence inc = topology.vertex_edges.entries[k];
             const Contact& c = contacts.edges[s * ne + inc.element];
-            if (c.active) acc.add(c, topology.edges[inc.element], inc.corner, inv_mass, mu);
+            if (c.active()) acc.add(c, topology.edges[inc.element], inc.corner, inv_mass, mu);
           }
         }
         if (nv > 0) {
           const Contact& c = contacts.vertices[s * nv + i];
-          if (c.active) acc.add(c, std::array<Index, 1>{static_cast<Index>(i)}, 0, inv_mass, mu);
+          if (c.active()) acc.add(c, std::array<Index, 1>{static_cast<Index>(i)}, 0, inv_mass, mu);
         }
       }
       VertexCorrection& vc = out[i];
@@ -115,8 +118,8 @@ std::size_t apply_response(ResponseMethod method, float dt_s, std::span<const Ve
           const Vec3 v_c = c.dp / dt_s;
           const Vec3& n = c.normal;
           Vec3 vi = v[i];
-          // Proposed: keep only the tangential part, v = v_t + v_c.
-          if (method == ResponseMethod::Proposed) vi -= vi.dot(n) * n;
+          // Proposed (and stable): keep only the tangential part, v = v_t + v_c.
+          if (method != ResponseMethod::Baseline) vi -= vi.dot(n) * n;
           // Coulomb friction: the normal impulse of this substep is |v_c|, so the tangential
           // velocity may change by at most mu |v_c| (static when it would stop, kinetic otherwise).
           const Vec3 v_t = vi - vi.dot(n) * n;

@@ -213,7 +213,7 @@ template <class S, class E>
 Contact search_element(const S& shape, const E& element, const ContactSettings& settings, LocalStats& stats) {
   const Vec3 m = element.centroid();
   // phi is 1-Lipschitz: no point of the element is closer than phi(m) - radius.
-  if (shape.phi(m) > element.bounding_radius(m) + settings.thickness) {
+  if (shape.phi(m) > element.bounding_radius(m) + settings.thickness + settings.margin) {
     ++stats.culled;
     return {};
   }
@@ -221,8 +221,8 @@ Contact search_element(const S& shape, const E& element, const ContactSettings& 
   const SurfacePoint p = deepest(shape, element, settings);
   stats.iterations += static_cast<std::size_t>(p.iterations);
   const float depth = settings.thickness - p.sdf.phi;
-  if (depth <= 0.0f) return {};
-  ++stats.in_contact;
+  if (depth <= -settings.margin) return {};
+  if (depth > 0.0f) ++stats.in_contact;
   return {p.bary, p.sdf.grad, depth, true};
 }
 
@@ -292,7 +292,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
         const SdfSample sdf = shape.sample(x[i]);
         const float depth = settings.thickness - sdf.phi;
         ++local.searched;
-        vertices[i] = depth > 0.0f ? Contact{Vec3::UnitX(), sdf.grad, depth, true} : Contact{};
+        vertices[i] = depth > -settings.margin ? Contact{Vec3::UnitX(), sdf.grad, depth, true} : Contact{};
         if (depth > 0.0f) ++local.in_contact;
       }, totals);
     });

@@ -2,9 +2,11 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 
 namespace drape {
 namespace {
@@ -37,6 +39,26 @@ Stepper::Stepper(const ClothTopology& topology, std::vector<Solid> solids, StepS
       predicted_(topology.vertex_count),
       corrections_(topology.vertex_count) {}
 
+float Stepper::speculative_margin(const ClothState& s) const {
+  // Far enough to catch every element that can reach a solid during the next substep: twice the
+  // largest distance a vertex moved in this one, plus what gravity adds.
+  const float h = settings_.substep_dt();
+  const float fastest = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, s.size(), 4096), 0.0f,
+      [&](const auto& range, float m) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i) m = std::max(m, s.v[i].squaredNorm());
+        return m;
+      },
+      [](float a, float b) { return std::max(a, b); });
+  return 2.0f * std::sqrt(fastest) * h + settings_.gravity.norm() * h * h;
+}
+
+void Stepper::project_contacts_on_p(ClothState& s) {
+  reevaluate_contacts(topology_, s.p, solids_, settings_.contact.thickness, contacts_);
+  gather_corrections(topology_, s.inv_mass, contacts_, solids_, corrections_);
+  project_contacts(corrections_, s.x, s.p);
+}
+
 void Stepper::substep(ClothState& s) {
   const float h = settings_.substep_dt();
   const Vec3 g = settings_.gravity;
@@ -52,11 +74,13 @@ void Stepper::substep(ClothState& s) {
 
   // 2. Project the cloth constraints on p (XPBD: multipliers restart every substep).
   t0 = Clock::now();
+  const bool stable = settings_.method == ResponseMethod::Stable;
   std::fill(stretch_lambda_.begin(), stretch_lambda_.end(), 0.0f);
   std::fill(bend_lambda_.begin(), bend_lambda_.end(), 0.0f);
   for (int it = 0; it < settings_.iterations; ++it) {
     project_group(topology_.stretch, s.p, s.inv_mass, settings_.stretch_compliance, h, stretch_lambda_);
     project_group(topology_.bending, s.p, s.inv_mass, settings_.bend_compliance, h, bend_lambda_);
+    if (stable) project_contacts_on_p(s);  // solved last, so the substep ends outside the solids
   }
   stats_.constraints_s = seconds_since(t0);
 
@@ -72,7 +96,9 @@ void Stepper::substep(ClothState& s) {
 
   // 4. Collision handling: deepest points of faces, edges and vertices, then the velocity response.
   t0 = Clock::now();
-  find_contacts(topology_, s.x, solids_, settings_.contact, contacts_, stats_.search);
+  ContactSettings search = settings_.contact;
+  if (stable) search.margin = speculative_margin(s);
+  find_contacts(topology_, s.x, solids_, search, contacts_, stats_.search);
   stats_.search_s = seconds_since(t0);
 
   t0 = Clock::now();

@@ -588,7 +588,11 @@ ResponseMethod read_method(const Object& root, ResponseMethod fallback) {
   if (!root.has("method")) return fallback;
   const std::string name = root.string("method", required);
   const std::optional<ResponseMethod> method = parse_response_method(name);
-  if (!method) root.check().fail(root.path("method"), unknown_choice("method", name, {"baseline", "proposed"}));
+  if (!method) {
+    Names names;
+    for (ResponseMethod m : all_response_methods()) names.emplace_back(to_string(m));
+    root.check().fail(root.path("method"), unknown_choice("method", name, names));
+  }
   return *method;
 }
 

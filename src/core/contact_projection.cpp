@@ -1,0 +1,67 @@
+#include <drape/contact_projection.hpp>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+namespace drape {
+namespace {
+
+template <std::size_t K, class Shape>
+void reevaluate(const Shape& shape, const std::vector<std::array<Index, K>>& elements, std::span<const Vec3> p,
+                float thickness, Contact* slots) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, elements.size(), 1024), [&](const auto& range) {
+    for (std::size_t e = range.begin(); e != range.end(); ++e) {
+      Contact& c = slots[e];
+      if (!c.found) continue;
+      Vec3 point = Vec3::Zero();
+      for (std::size_t k = 0; k < K; ++k) point += c.weights[static_cast<Eigen::Index>(k)] * p[elements[e][k]];
+      const SdfSample s = shape.sample(point);
+      c.depth = thickness - s.phi;
+      c.normal = s.grad;
+    }
+  });
+}
+
+}  // namespace
+
+void reevaluate_contacts(const ClothTopology& topology, std::span<const Vec3> p, const std::vector<Solid>& solids,
+                         float thickness, ContactSet& contacts) {
+  const std::size_t ns = contacts.solid_count;
+  if (ns == 0) return;
+  const std::size_t nf = contacts.faces.size() / ns, ne = contacts.edges.size() / ns,
+                    nv = contacts.vertices.size() / ns;
+  for (std::size_t s = 0; s < ns; ++s) {
+    solids[s].shape.visit([&](const auto& shape) {
+      if (nf > 0) reevaluate(shape, topology.triangles, p, thickness, contacts.faces.data() + s * nf);
+      if (ne > 0) reevaluate(shape, topology.edges, p, thickness, contacts.edges.data() + s * ne);
+      if (nv > 0) {
+        Contact* slots = contacts.vertices.data() + s * nv;
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 2048), [&](const auto& range) {
+          for (std::size_t i = range.begin(); i != range.end(); ++i) {
+            if (!slots[i].found) continue;
+            const SdfSample sample = shape.sample(p[i]);
+            slots[i].depth = thickness - sample.phi;
+            slots[i].normal = sample.grad;
+          }
+        });
+      }
+    });
+  }
+}
+
+void project_contacts(std::span<const VertexCorrection> corrections, std::span<const Vec3> x, std::span<Vec3> p) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.size(), 2048), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      const VertexCorrection& c = corrections[i];
+      if (c.contributions == 0) continue;
+      p[i] += c.dp;
+      const Vec3 moved = p[i] - x[i];
+      const Vec3 tangential = moved - moved.dot(c.normal) * c.normal;
+      const float length = tangential.norm();
+      const float limit = c.friction * c.dp.norm();
+      p[i] -= length <= limit ? tangential : Vec3(tangential * (limit / length));
+    }
+  });
+}
+
+}  // namespace drape
