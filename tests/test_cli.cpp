@@ -82,7 +82,7 @@ TEST_F(Cli, RunWritesFramesMetricsAndSummary) {
   std::ifstream csv(out / "metrics.csv");
   std::string header;
   std::getline(csv, header);
-  EXPECT_EQ(header, "t,mean_displacement,centre_y,contacts,penetration");
+  EXPECT_EQ(header, "t,mean_displacement,centre_y,contacts,penetration,contact_normal_rms,downhill");
   int rows = 0;
   for (std::string line; std::getline(csv, line);) ++rows;
   EXPECT_EQ(rows, 20 * 5);

@@ -27,6 +27,11 @@ struct SubstepMetrics {
   float centre_y = 0;
   std::size_t contacts = 0;   ///< vertices corrected in this substep
   float penetration = 0;      ///< max(0, -phi) over vertices now
+  /// RMS of phi(x_i(t_k)) - phi(x_i(t_{k-1})) over the vertices in contact at k and k-1 (the
+  /// jitter_rms samples of this one substep, at any t); 0 when none is.
+  float contact_normal_rms = 0;
+  /// Incline scenes: (centroid - initial centroid) . d, the downhill travel of the sheet.
+  std::optional<float> downhill;
 };
 
 struct MetricsSummary {

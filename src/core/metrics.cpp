@@ -38,7 +38,8 @@ SubstepMetrics MetricsRecorder::record(double t, const ClothState& state, std::s
   row.contacts = contacts;
   row.centre_y = state.x[topology_.center_vertex].y();
 
-  double displacement = 0.0;
+  double displacement = 0.0, contact_dphi_sq = 0.0;
+  std::size_t contact_pairs = 0;
   Vec3 centroid = Vec3::Zero();
   if (in_window) ++window_samples_;
   for (std::size_t i = 0; i < n; ++i) {
@@ -47,15 +48,19 @@ SubstepMetrics MetricsRecorder::record(double t, const ClothState& state, std::s
     centroid += x;
     const SdfSample sdf = sample_solids(solids_, x);
     row.penetration = std::max(row.penetration, -sdf.phi);
-    if (in_window) {
-      const bool in_contact = sdf.phi < band;
-      if (in_contact && previous_phi_[i] < band) {
-        const double dphi = static_cast<double>(sdf.phi) - previous_phi_[i];
+    const bool in_contact = sdf.phi < band;
+    if (in_contact && previous_phi_[i] < band) {
+      const double dphi = static_cast<double>(sdf.phi) - previous_phi_[i];
+      contact_dphi_sq += dphi * dphi;
+      ++contact_pairs;
+      if (in_window) {
         jitter_sum_sq_ += dphi * dphi;
         const double vn = sdf.grad.dot(state.v[i]);
         normal_speed_sum_sq_ += vn * vn;
         ++jitter_count_;
       }
+    }
+    if (in_window) {
       if (!in_contact) always_in_contact_[i] = 0;
       // Welford's update of the mean and second moment of phi over the window.
       const double delta = sdf.phi - phi_mean_[i];
@@ -67,6 +72,7 @@ SubstepMetrics MetricsRecorder::record(double t, const ClothState& state, std::s
   }
   row.penetration = std::max(row.penetration, 0.0f);
   row.mean_displacement = n > 0 ? static_cast<float>(displacement / static_cast<double>(n)) : 0.0f;
+  if (contact_pairs > 0) row.contact_normal_rms = static_cast<float>(std::sqrt(contact_dphi_sq / static_cast<double>(contact_pairs)));
   if (after_landing) max_penetration_ = std::max(max_penetration_, row.penetration);
 
   if (in_window) {
@@ -76,10 +82,13 @@ SubstepMetrics MetricsRecorder::record(double t, const ClothState& state, std::s
       max_strain_ = std::max(max_strain_, strain);
     }
   }
-  if (config_.slide_direction && t >= config_.slide_begin && t <= config_.slide_end && n > 0) {
+  if (config_.slide_direction && n > 0) {
     centroid /= static_cast<float>(n);
-    slide_t_.push_back(t);
-    slide_s_.push_back((centroid - centroid0_).dot(*config_.slide_direction));
+    row.downhill = (centroid - centroid0_).dot(*config_.slide_direction);
+    if (t >= config_.slide_begin && t <= config_.slide_end) {
+      slide_t_.push_back(t);
+      slide_s_.push_back(*row.downhill);
+    }
   }
   return row;
 }

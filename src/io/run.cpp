@@ -46,12 +46,18 @@ nlohmann::json metrics_json(const MetricsSummary& m, double ms_per_frame) {
 }
 
 std::string metrics_csv(const std::vector<SubstepMetrics>& rows) {
-  std::string out = "t,mean_displacement,centre_y,contacts,penetration\n";
-  char line[160];
+  std::string out = "t,mean_displacement,centre_y,contacts,penetration,contact_normal_rms,downhill\n";
+  char line[200];
   for (const SubstepMetrics& r : rows) {
-    std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%zu,%.9g\n", r.t, r.mean_displacement, r.centre_y, r.contacts,
-                  r.penetration);
+    std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%zu,%.9g,%.9g,", r.t, r.mean_displacement, r.centre_y, r.contacts,
+                  r.penetration, r.contact_normal_rms);
     out += line;
+    // Empty where the scene has no downhill direction.
+    if (r.downhill) {
+      std::snprintf(line, sizeof line, "%.9g", *r.downhill);
+      out += line;
+    }
+    out += '\n';
   }
   return out;
 }
@@ -108,8 +114,9 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
   const MeshFormat format = scene.output.format == "ply" ? MeshFormat::Ply : MeshFormat::Obj;
   const fs::path frames_dir = options.out_dir / "frames";
   auto write_frame = [&](int frame) {
-    if (writing && frame % scene.output.every == 0)
-      write_mesh(frames_dir / frame_name(frame, format), format, state.x, topology.triangles);
+    if (frame % scene.output.every != 0) return;
+    if (writing) write_mesh(frames_dir / frame_name(frame, format), format, state.x, topology.triangles);
+    if (options.on_output_frame) options.on_output_frame(frame, state);
   };
   if (writing) write_file_atomic(options.out_dir / "scene.json", scene.document.dump(2) + "\n");
   write_frame(0);

@@ -19,6 +19,11 @@ class MeshError : public std::runtime_error {
 /// Reads a triangle mesh (polygons are fan-triangulated). Throws MeshError on a missing or
 /// unreadable file, no faces, indices out of range or non-finite coordinates.
 ClothMesh read_obj(const std::filesystem::path& file);
+/// Reads the binary little-endian PLY that write_mesh writes (float x, y, z; uchar-counted int
+/// triangles). Throws MeshError naming the file on any other layout or a truncated file.
+ClothMesh read_ply(const std::filesystem::path& file);
+/// read_obj or read_ply by the file's extension (.obj, .ply).
+ClothMesh read_mesh(const std::filesystem::path& file);
 
 enum class MeshFormat { Obj, Ply };
 void write_mesh(const std::filesystem::path& file, MeshFormat format, std::span<const Vec3> positions,

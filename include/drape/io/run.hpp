@@ -1,7 +1,7 @@
 #pragma once
 // Running a scene: the stepper, the metrics recorder and the run directory
 //   DIR/frames/00000.obj ...   one mesh per written frame (frame 0 is the initial state)
-//   DIR/metrics.csv            one row per substep
+//   DIR/metrics.csv            one row per substep (SubstepMetrics, in its order)
 //   DIR/summary.json           settings, every METRICS.md metric, timings
 //   DIR/scene.json             the scene as run (after --set overrides)
 #include <drape/io/scene.hpp>
@@ -25,6 +25,9 @@ struct RunOptions {
   int threads = 0;                ///< 0: all cores
   /// Called after every frame with (frames done, frames in all); not timed.
   std::function<void(int, int)> on_frame;
+  /// Called with (frame, state) for every frame the output keeps (frame 0 and each
+  /// output.every-th), whether or not out_dir is set; not timed. `drape run --render` draws here.
+  std::function<void(int, const ClothState&)> on_output_frame;
 };
 
 struct RunResult {
