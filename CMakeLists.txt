@@ -46,17 +46,51 @@ target_compile_features(drape_core PUBLIC cxx_std_20)
 add_library(drape_io
   src/io/scene.cpp
   src/io/mesh_io.cpp
-  src/io/run.cpp)
+  src/io/run.cpp
+  src/io/run_dir.cpp
+  src/io/ply_reader.cpp)
 add_library(drape::io ALIAS drape_io)
 set_target_properties(drape_io PROPERTIES EXPORT_NAME io OUTPUT_NAME drape_io)
 target_link_libraries(drape_io PUBLIC drape_core nlohmann_json::nlohmann_json
                       PRIVATE tinyobjloader::tinyobjloader $<BUILD_INTERFACE:drape_warnings>)
 target_compile_definitions(drape_io PRIVATE DRAPE_VERSION="${PROJECT_VERSION}")
 
+# ---- drape::render: OpenGL 3.3 drawing (headless through EGL), shared by `drape render` and a
+# viewer. Depends on core only; the core never depends on it.
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+find_package(PNG REQUIRED)
+add_library(drape_render
+  src/render/image.cpp
+  src/render/geometry.cpp
+  src/render/context.cpp
+  src/render/renderer.cpp
+  src/render/offscreen.cpp)
+add_library(drape::render ALIAS drape_render)
+set_target_properties(drape_render PROPERTIES EXPORT_NAME render OUTPUT_NAME drape_render)
+target_link_libraries(drape_render PUBLIC drape_core
+                      PRIVATE OpenGL::OpenGL OpenGL::EGL PNG::PNG $<BUILD_INTERFACE:drape_warnings>)
+
+# ---- drape::report: products made from runs (rendered run directories, `drape compare` reports).
+# Depends on io and render; plots come from tools/plot_compare.py (python3-matplotlib) at run time.
+add_library(drape_report
+  src/report/process.cpp
+  src/report/document.cpp
+  src/report/render_run.cpp
+  src/report/compare.cpp)
+add_library(drape::report ALIAS drape_report)
+set_target_properties(drape_report PROPERTIES EXPORT_NAME report OUTPUT_NAME drape_report)
+target_link_libraries(drape_report PUBLIC drape_io drape_render PRIVATE $<BUILD_INTERFACE:drape_warnings>)
+target_compile_definitions(drape_report PRIVATE
+  DRAPE_VERSION="${PROJECT_VERSION}"
+  DRAPE_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/tools/plot_compare.py"
+  DRAPE_INSTALLED_PLOT_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/drape/plot_compare.py")
+install(FILES tools/plot_compare.py DESTINATION ${CMAKE_INSTALL_DATADIR}/drape)
+
 if(DRAPE_BUILD_APPS)
   find_package(CLI11 REQUIRED)
-  add_executable(drape apps/drape/main.cpp apps/drape/run_command.cpp apps/drape/progress.cpp)
-  target_link_libraries(drape PRIVATE drape_io CLI11::CLI11 drape_warnings)
+  add_executable(drape apps/drape/main.cpp apps/drape/run_command.cpp apps/drape/render_command.cpp
+                 apps/drape/compare_command.cpp apps/drape/progress.cpp)
+  target_link_libraries(drape PRIVATE drape_io drape_report CLI11::CLI11 drape_warnings)
   target_compile_definitions(drape PRIVATE DRAPE_VERSION="${PROJECT_VERSION}")
   set_target_properties(drape PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
   install(TARGETS drape RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

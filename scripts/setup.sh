@@ -7,6 +7,10 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libtbb-dev nlohmann-json3-dev libcli11-dev libtinyobjloader-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  # drape render / compare: headless OpenGL 3.3 through EGL (Mesa's llvmpipe renders without a GPU),
+  # PNG files, H.264 videos, and the plots of tools/plot_compare.py
+  libgl-dev libopengl-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgbm1 libpng-dev
+  ffmpeg python3 python3-matplotlib
 )
 
 missing=()

@@ -9,6 +9,8 @@ int main(int argc, char** argv) {
 
   int exit_code = drape::cli::kExitSuccess;
   drape::cli::add_run_command(app, exit_code);
+  drape::cli::add_render_command(app, exit_code);
+  drape::cli::add_compare_command(app, exit_code);
 
   try {
     app.parse(argc, argv);

@@ -4,6 +4,8 @@
 
 #include <drape/io/run.hpp>
 #include <drape/io/scene.hpp>
+#include <drape/render/offscreen.hpp>
+#include <drape/report/render_run.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -20,7 +22,7 @@ struct RunArgs {
   std::optional<double> seconds;
   int threads = 0;
   std::vector<std::string> overrides;
-  bool quiet = false, force = false;
+  bool quiet = false, force = false, render = false;
 };
 
 /// Command-line choices become part of the scene document, so scene.json records what was run
@@ -83,6 +85,17 @@ int run_command(const RunArgs& a) {
   options.threads = a.threads;
   options.on_frame = [&](int done, int total) { progress.update(done, total); };
   try {
+    // --render: each frame the run keeps is also drawn to OUT/render/NNNNN.png as it is made.
+    std::unique_ptr<drape::render::OffscreenScene> renderer;
+    if (a.render) {
+      const drape::render::Aabb start = drape::render::bounds_of(scene.cloth.positions);
+      renderer = std::make_unique<drape::render::OffscreenScene>(scene.solids, start, start, 800, 600);
+      std::filesystem::create_directories(std::filesystem::path(out_dir) / "render");
+      options.on_output_frame = [&](int frame, const drape::ClothState& state) {
+        drape::render::write_png(std::filesystem::path(out_dir) / "render" / drape::report::frame_png_name(frame),
+                                 renderer->render(state.x, scene.cloth.triangles));
+      };
+    }
     const drape::io::RunResult result = drape::io::run_scene(scene, options);
     progress.finish();
     if (!a.quiet) print_summary(scene, result, out_dir);
@@ -115,6 +128,7 @@ void add_run_command(CLI::App& app, int& exit_code) {
       ->type_name("KEY=VALUE");
   run->add_flag("--quiet,-q", args->quiet, "No progress bar and no summary");
   run->add_flag("--force,-f", args->force, "Write into a non-empty output directory");
+  run->add_flag("--render", args->render, "Also render each written frame to OUT/render/NNNNN.png (800x600, headless)");
 
   run->final_callback([args, &exit_code] { exit_code = run_command(*args); });
 }
