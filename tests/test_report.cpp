@@ -1,5 +1,6 @@
 // drape render and drape compare end to end: images that show the cloth, reports whose tables agree
 // with the runs, and refusals of bad input that write nothing.
+#include <drape/contact_response.hpp>
 #include <drape/io/mesh_io.hpp>
 #include <drape/render/image.hpp>
 
@@ -158,16 +159,19 @@ TEST_F(Report, CompareWritesReportPlotsAndStillsThatAgreeWithTheRuns) {
   const std::string html = read_text(out / "report.html");
   EXPECT_NE(html.find("data:image/png;base64,"), std::string::npos);
   EXPECT_EQ(html.find("src=\"plane/"), std::string::npos) << "the HTML must not link images";
-  for (const char* method : {"baseline", "proposed"}) {
+  const auto methods = drape::all_response_methods();
+  const int columns = static_cast<int>(methods.size());
+  for (drape::ResponseMethod m : methods) {
+    const std::string method(drape::to_string(m));
     EXPECT_TRUE(fs::is_regular_file(out / "plane" / method / "metrics.csv")) << method;
     EXPECT_TRUE(fs::is_regular_file(out / "plane" / method / "summary.json")) << method;
   }
-  // Every image is a valid PNG of its size: plots 800 x 450; stills 5 rows x 2 columns of 320 x 240
-  // with 4 px gaps.
+  // Every image is a valid PNG of its size: plots 800 x 450; stills 5 rows x one column per method
+  // of 320 x 240 with 4 px gaps.
   const std::map<std::string, std::pair<int, int>> sizes = {{"centre_y.png", {800, 450}},
                                                             {"mean_displacement.png", {800, 450}},
                                                             {"contact_normal.png", {800, 450}},
-                                                            {"stills.png", {2 * 320 + 4, 5 * 240 + 4 * 4}}};
+                                                            {"stills.png", {columns * 320 + (columns - 1) * 4, 5 * 240 + 4 * 4}}};
   for (const auto& [name, size] : sizes) {
     const fs::path file = out / "plane" / name;
     ASSERT_TRUE(fs::is_regular_file(file)) << file;
@@ -178,15 +182,18 @@ TEST_F(Report, CompareWritesReportPlotsAndStillsThatAgreeWithTheRuns) {
   }
   EXPECT_FALSE(fs::exists(out / "plane" / "downhill.png")) << "the plane has no downhill direction";
 
-  // The table's jitter ratio is the ratio of the two runs' summary.json values (3 digits).
+  // The table's jitter ratio is the ratio of the two runs' summary.json values (3 digits). Columns:
+  // metric, unit, one per method, then each method but the baseline against the baseline.
   auto jitter = [&](const char* method) {
     std::ifstream in(out / "plane" / method / "summary.json");
     return nlohmann::json::parse(in)["metrics"]["jitter_rms"].get<double>();
   };
   const std::vector<std::string> row = table_row(md, "`jitter_rms`");
-  ASSERT_EQ(row.size(), 5u) << "metric, unit, baseline, proposed, ratio";
+  ASSERT_EQ(row.size(), 2u + 2u * methods.size() - 1u);
+  ASSERT_EQ(methods[1], drape::ResponseMethod::Proposed);
   const double expected = jitter("proposed") / jitter("baseline");
-  EXPECT_NEAR(std::stod(row[4]), expected, 5e-3 * std::abs(expected) + 1e-12) << row[4];
+  const std::string& ratio = row[2 + methods.size()];
+  EXPECT_NEAR(std::stod(ratio), expected, 5e-3 * std::abs(expected) + 1e-12) << ratio;
   EXPECT_NEAR(std::stod(row[2]), jitter("baseline"), 5e-3 * jitter("baseline"));
 }
 
