@@ -22,12 +22,16 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(tinyobjloader REQUIRED)
+find_package(assimp REQUIRED)
+include(cmake/openvdb_target.cmake)  # OpenVDB::openvdb
 
 include(GNUInstallDirs)
 
 # ---- drape::core: geometry/SDF -> cloth -> constraints -> contacts -> response -> stepper -> metrics
 add_library(drape_core
   src/core/sdf.cpp
+  src/core/level_set.cpp
+  src/core/motion.cpp
   src/core/cloth.cpp
   src/core/constraints.cpp
   src/core/contact_search.cpp
@@ -46,21 +50,36 @@ target_compile_features(drape_core PUBLIC cxx_std_20)
 add_library(drape_io
   src/io/scene.cpp
   src/io/mesh_io.cpp
+  src/io/solid_mesh.cpp
+  src/io/level_set.cpp
   src/io/run.cpp)
 add_library(drape::io ALIAS drape_io)
 set_target_properties(drape_io PROPERTIES EXPORT_NAME io OUTPUT_NAME drape_io)
 target_link_libraries(drape_io PUBLIC drape_core nlohmann_json::nlohmann_json
-                      PRIVATE tinyobjloader::tinyobjloader $<BUILD_INTERFACE:drape_warnings>)
+                      PRIVATE tinyobjloader::tinyobjloader assimp::assimp OpenVDB::openvdb
+                              $<BUILD_INTERFACE:drape_warnings>)
 target_compile_definitions(drape_io PRIVATE DRAPE_VERSION="${PROJECT_VERSION}")
 
 if(DRAPE_BUILD_APPS)
   find_package(CLI11 REQUIRED)
-  add_executable(drape apps/drape/main.cpp apps/drape/run_command.cpp apps/drape/progress.cpp)
+  add_executable(drape apps/drape/main.cpp apps/drape/run_command.cpp apps/drape/sdf_command.cpp
+                       apps/drape/progress.cpp)
   target_link_libraries(drape PRIVATE drape_io CLI11::CLI11 drape_warnings)
   target_compile_definitions(drape PRIVATE DRAPE_VERSION="${PROJECT_VERSION}")
   set_target_properties(drape PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
   install(TARGETS drape RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
+
+# The closed mesh of scenes/mesh.json, generated at build time (see tools/make_torus_knot.cpp).
+add_executable(drape_make_torus_knot tools/make_torus_knot.cpp)
+target_link_libraries(drape_make_torus_knot PRIVATE drape_io drape_warnings)
+set(DRAPE_TORUS_KNOT ${CMAKE_BINARY_DIR}/meshes/torus_knot.obj)
+add_custom_command(OUTPUT ${DRAPE_TORUS_KNOT}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/meshes
+  COMMAND drape_make_torus_knot ${DRAPE_TORUS_KNOT}
+  DEPENDS drape_make_torus_knot
+  COMMENT "Generating meshes/torus_knot.obj")
+add_custom_target(drape_meshes ALL DEPENDS ${DRAPE_TORUS_KNOT})
 
 add_executable(drape_example_minimal examples/minimal.cpp)
 target_link_libraries(drape_example_minimal PRIVATE drape_core drape_warnings)
@@ -91,4 +110,5 @@ configure_package_config_file(cmake/drapeConfig.cmake.in
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/drapeConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/drapeConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/drapeConfigVersion.cmake
+              cmake/openvdb_target.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/drape)

@@ -10,5 +10,6 @@ constexpr int kExitFailure = 1;   ///< the work itself failed (e.g. the simulati
 constexpr int kExitBadInput = 2;  ///< bad options, scene, mesh or output directory
 
 void add_run_command(CLI::App& app, int& exit_code);
+void add_sdf_command(CLI::App& app, int& exit_code);
 
 }  // namespace drape::cli

@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
 
   int exit_code = drape::cli::kExitSuccess;
   drape::cli::add_run_command(app, exit_code);
+  drape::cli::add_sdf_command(app, exit_code);
 
   try {
     app.parse(argc, argv);

@@ -76,6 +76,8 @@ int run_command(const RunArgs& a) {
     std::fprintf(stderr, "drape run: %s\n", e.what());
     return kExitBadInput;
   }
+  if (!a.quiet)
+    for (const std::string& note : scene.notes) std::printf("%s\n", note.c_str());
   drape::cli::ProgressBar progress(stderr, !a.quiet);
   drape::io::RunOptions options;
   options.out_dir = out_dir;

@@ -5,7 +5,9 @@
 //   Baseline : v = v + v_c                      (the previous method; trembles at rest)
 //   Proposed : v = v_t + v_c                    (normal velocity removed whenever in contact)
 // Both apply Coulomb friction to the tangential velocity, bounded by mu |v_c| per substep, so the
-// two differ only in how they treat the normal velocity.
+// two differ only in how they treat the normal velocity. Against a moving solid, v is taken relative
+// to the solid's surface velocity u (v - u is split and damped, then u is added back), so the
+// response and friction act in the solid's frame.
 #include <drape/contact_search.hpp>
 
 #include <span>
@@ -27,6 +29,7 @@ struct VertexCorrection {
   Vec3 normal = Vec3::Zero();  ///< unit contact normal (weighted mean of the contributing normals)
   float friction = 0.0f;       ///< weighted mean friction coefficient of the touching solids
   int contributions = 0;       ///< contacts averaged (0: not in contact)
+  Vec3 surface_velocity = Vec3::Zero();  ///< weighted mean velocity of the solids' surface at the contacts
 };
 
 /// Gathers, per vertex, the corrections of all active contacts that touch it. Deterministic and

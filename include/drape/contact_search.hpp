@@ -54,6 +54,7 @@ struct Contact {
   Vec3 normal = Vec3::UnitY();  ///< grad phi at the contact point
   float depth = 0.0f;           ///< -C = thickness - phi(p) > 0 when active
   bool active = false;
+  Vec3 point = Vec3::Zero();    ///< the contact point p (world): where the solid's surface velocity is taken
 };
 
 /// The result of one search: a slot per (solid, element), slot = solid * element_count + element.

@@ -1,6 +1,8 @@
 #pragma once
 // The METRICS.md yardstick, computed from states after every substep; it reads states only and
 // never touches the stepper's hot path.
+// With moving solids, give the recorder the Stepper's solids (Stepper::solids()): phi and grad phi
+// are then taken in each solid's frame at that substep and velocities relative to its surface.
 #include <drape/cloth.hpp>
 #include <drape/sdf.hpp>
 

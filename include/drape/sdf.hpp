@@ -1,13 +1,16 @@
 #pragma once
 // Signed distance fields of the solids: phi(x) < 0 inside, grad phi is the outward contact normal.
 // Every primitive has an exact distance (Quilez's formulas, https://iquilezles.org/articles/distfunctions/)
-// and its analytic gradient. A Shape is a primitive or a union, placed by a rigid transform with
-// uniform scale; a Solid adds the contact material (Coulomb friction).
+// and its analytic gradient; a LevelSet samples a distance field stored on a grid (a triangle
+// mesh's). A Shape is a primitive or a union, placed by a rigid transform with uniform scale; a
+// Solid adds the contact material (Coulomb friction) and its kinematic motion.
 //
 // Kernels that evaluate phi many times call Shape::visit once and then work with the concrete
 // TypedShape<P>, so the per-sample dispatch is resolved at compile time.
 #include <drape/math.hpp>
+#include <drape/motion.hpp>
 
+#include <memory>
 #include <string>
 #include <variant>
 #include <vector>
@@ -68,7 +71,15 @@ struct Shape;
 struct Union { std::vector<Shape> children; };
 SdfSample sample_local(const Union& s, const Vec3& x);
 
-using Geometry = std::variant<Plane, Sphere, Box, RoundedBox, Capsule, Cylinder, Torus, Union>;
+class LevelSetGrid;
+/// A sampled signed distance field, e.g. of a triangle mesh (drape/level_set.hpp). The grid is
+/// immutable and shared by every copy of the shape.
+struct LevelSet {
+  std::shared_ptr<const LevelSetGrid> grid;
+};
+SdfSample sample_local(const LevelSet& s, const Vec3& x);
+
+using Geometry = std::variant<Plane, Sphere, Box, RoundedBox, Capsule, Cylinder, Torus, Union, LevelSet>;
 
 /// A primitive of known type with its transform: the form the contact kernels are instantiated for.
 template <class P>
@@ -100,12 +111,27 @@ struct Shape {
   float phi(const Vec3& world) const { return sample(world).phi; }
 };
 
-/// A scene solid: a shape plus its contact material.
+/// A scene solid: a shape, its contact material and its kinematic motion.
 struct Solid {
   std::string name;
-  Shape shape;
+  Shape shape;            ///< placement now: at rest as given, moved by the Stepper in its copies
   float friction = 0.0f;  ///< Coulomb coefficient (static = kinetic)
+  Motion motion;          ///< an offset from the placement at rest; none by default
+  RigidVelocity velocity; ///< now, about the origin shape.transform.translation (set with the placement)
+
+  /// Velocity of the solid's surface point x (contacts and metrics take velocities relative to it).
+  Vec3 surface_velocity(const Vec3& x) const { return velocity.at(x, shape.transform.translation); }
 };
+
+/// A solid at rest at `rest`, placed at time t by its motion.
+void place_at(Solid& solid, const Transform& rest, double t);
+
+/// The solid nearest a point (least phi) and the field there.
+struct SolidSample {
+  SdfSample sdf;
+  std::size_t solid = 0;
+};
+SolidSample nearest_solid(const std::vector<Solid>& solids, const Vec3& x);
 
 /// Signed distance to the union of all solids (the METRICS.md phi): min over solids.
 SdfSample sample_solids(const std::vector<Solid>& solids, const Vec3& x);

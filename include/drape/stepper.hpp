@@ -4,6 +4,7 @@
 //   2. project the cloth constraints on p      XPBD stretch + bending, `iterations` passes
 //   3. v = (p - x) / dt_s; x = p               PBD velocity update
 //   4. collision handling                       contact search on x, response on v
+// Moving solids are placed at the substep's end time before step 4, where x now is.
 //
 // Velocities are substep velocities (x advances by v dt_s), so a release at velocity v0 stores
 // v0 - g dt_s / 2, the leapfrog start: then a free fall is exact, x0 + v0 t + g t^2 / 2 at every substep.
@@ -46,7 +47,9 @@ class Stepper {
 
   const StepSettings& settings() const { return settings_; }
   StepSettings& settings() { return settings_; }
+  /// The solids placed at time(): their frames and velocities of the last substep.
   const std::vector<Solid>& solids() const { return solids_; }
+  double time() const { return time_; }  ///< simulated time (s): substeps run times dt_s
   const ClothTopology& topology() const { return topology_; }
   const SubstepStats& last_substep() const { return stats_; }
   /// The corrections of the last substep (for overlays and tests).
@@ -55,7 +58,9 @@ class Stepper {
  private:
   const ClothTopology& topology_;
   std::vector<Solid> solids_;
+  std::vector<Transform> rest_;  ///< the solids' placements as given, which their motions offset
   StepSettings settings_;
+  double time_ = 0.0;
   // Scratch reused by every substep: allocated once here.
   std::vector<float> stretch_lambda_, bend_lambda_;
   std::vector<Vec3> predicted_;  ///< p before the constraints (for the velocity update)

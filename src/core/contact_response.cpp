@@ -31,6 +31,7 @@ namespace {
 struct Accumulator {
   Vec3 dp = Vec3::Zero();
   Vec3 normal = Vec3::Zero();
+  Vec3 surface_velocity = Vec3::Zero();
   float friction = 0.0f, weight = 0.0f;
   int count = 0;
 
@@ -38,7 +39,7 @@ struct Accumulator {
   /// dx_corner = -C w_corner m_corner^-1 n / sum_j w_j^2 m_j^-1.
   template <std::size_t K>
   void add(const Contact& c, const std::array<Index, K>& corners, std::size_t corner, std::span<const float> inv_mass,
-           float mu) {
+           const Solid& solid) {
     float denom = 0.0f;
     for (std::size_t j = 0; j < K; ++j) denom += c.weights[static_cast<Eigen::Index>(j)] *
                                                  c.weights[static_cast<Eigen::Index>(j)] * inv_mass[corners[j]];
@@ -47,7 +48,8 @@ struct Accumulator {
     const float magnitude = c.depth * own / denom;
     dp += magnitude * c.normal;
     normal += magnitude * c.normal;
-    friction += magnitude * mu;
+    friction += magnitude * solid.friction;
+    surface_velocity += magnitude * solid.surface_velocity(c.point);
     weight += magnitude;
     ++count;
   }
@@ -68,30 +70,30 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       Accumulator acc;
       for (std::size_t s = 0; s < ns; ++s) {
-        const float mu = solids[s].friction;
+        const Solid& solid = solids[s];
         if (nf > 0) {
           for (std::size_t k = topology.vertex_faces.offsets[i]; k < topology.vertex_faces.offsets[i + 1]; ++k) {
             const Incidence inc = topology.vertex_faces.entries[k];
             const Contact& c = contacts.faces[s * nf + inc.element];
-            if (c.active) acc.add(c, topology.triangles[inc.element], inc.corner, inv_mass, mu);
+            if (c.active) acc.add(c, topology.triangles[inc.element], inc.corner, inv_mass, solid);
           }
         }
         if (ne > 0) {
           for (std::size_t k = topology.vertex_edges.offsets[i]; k < topology.vertex_edges.offsets[i + 1]; ++k) {
             const Incidence inc = topology.vertex_edges.entries[k];
             const Contact& c = contacts.edges[s * ne + inc.element];
-            if (c.active) acc.add(c, topology.edges[inc.element], inc.corner, inv_mass, mu);
+            if (c.active) acc.add(c, topology.edges[inc.element], inc.corner, inv_mass, solid);
           }
         }
         if (nv > 0) {
           const Contact& c = contacts.vertices[s * nv + i];
-          if (c.active) acc.add(c, std::array<Index, 1>{static_cast<Index>(i)}, 0, inv_mass, mu);
+          if (c.active) acc.add(c, std::array<Index, 1>{static_cast<Index>(i)}, 0, inv_mass, solid);
         }
       }
       VertexCorrection& vc = out[i];
       vc.contributions = acc.count;
       if (acc.count == 0) {
-        vc.dp = vc.normal = Vec3::Zero();
+        vc.dp = vc.normal = vc.surface_velocity = Vec3::Zero();
         vc.friction = 0.0f;
         continue;
       }
@@ -99,6 +101,7 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
       const float nn = acc.normal.norm();
       vc.normal = nn > 0.0f ? Vec3(acc.normal / nn) : Vec3::UnitY();
       vc.friction = acc.friction / acc.weight;
+      vc.surface_velocity = acc.surface_velocity / acc.weight;
     }
   });
 }
@@ -114,7 +117,7 @@ std::size_t apply_response(ResponseMethod method, float dt_s, std::span<const Ve
           ++corrected;
           const Vec3 v_c = c.dp / dt_s;
           const Vec3& n = c.normal;
-          Vec3 vi = v[i];
+          Vec3 vi = v[i] - c.surface_velocity;  // relative to the solid's surface
           // Proposed: keep only the tangential part, v = v_t + v_c.
           if (method == ResponseMethod::Proposed) vi -= vi.dot(n) * n;
           // Coulomb friction: the normal impulse of this substep is |v_c|, so the tangential
@@ -123,7 +126,7 @@ std::size_t apply_response(ResponseMethod method, float dt_s, std::span<const Ve
           const float vt_len = v_t.norm();
           const float max_change = c.friction * v_c.norm();
           vi -= vt_len <= max_change ? v_t : Vec3(v_t * (max_change / vt_len));
-          v[i] = vi + v_c;
+          v[i] = vi + v_c + c.surface_velocity;
         }
         return corrected;
       },

@@ -223,7 +223,7 @@ Contact search_element(const S& shape, const E& element, const ContactSettings& 
   const float depth = settings.thickness - p.sdf.phi;
   if (depth <= 0.0f) return {};
   ++stats.in_contact;
-  return {p.bary, p.sdf.grad, depth, true};
+  return {p.bary, p.sdf.grad, depth, true, p.point};
 }
 
 struct AtomicStats {
@@ -292,7 +292,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
         const SdfSample sdf = shape.sample(x[i]);
         const float depth = settings.thickness - sdf.phi;
         ++local.searched;
-        vertices[i] = depth > 0.0f ? Contact{Vec3::UnitX(), sdf.grad, depth, true} : Contact{};
+        vertices[i] = depth > 0.0f ? Contact{Vec3::UnitX(), sdf.grad, depth, true, x[i]} : Contact{};
         if (depth > 0.0f) ++local.in_contact;
       }, totals);
     });

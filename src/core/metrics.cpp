@@ -45,14 +45,16 @@ SubstepMetrics MetricsRecorder::record(double t, const ClothState& state, std::s
     const Vec3& x = state.x[i];
     displacement += (x - previous_x_[i]).norm();
     centroid += x;
-    const SdfSample sdf = sample_solids(solids_, x);
+    // The solids as the stepper placed them at this substep: phi in their frames at time t.
+    const SolidSample nearest = nearest_solid(solids_, x);
+    const SdfSample& sdf = nearest.sdf;
     row.penetration = std::max(row.penetration, -sdf.phi);
     if (in_window) {
       const bool in_contact = sdf.phi < band;
       if (in_contact && previous_phi_[i] < band) {
         const double dphi = static_cast<double>(sdf.phi) - previous_phi_[i];
         jitter_sum_sq_ += dphi * dphi;
-        const double vn = sdf.grad.dot(state.v[i]);
+        const double vn = sdf.grad.dot(state.v[i] - solids_[nearest.solid].surface_velocity(x));
         normal_speed_sum_sq_ += vn * vn;
         ++jitter_count_;
       }

@@ -85,13 +85,23 @@ SdfSample sample_local(const Union& s, const Vec3& x) {
   return best;
 }
 
-SdfSample sample_solids(const std::vector<Solid>& solids, const Vec3& x) {
-  SdfSample best{std::numeric_limits<float>::infinity(), Vec3::UnitY()};
-  for (const Solid& solid : solids) {
-    const SdfSample c = solid.shape.sample(x);
-    if (c.phi < best.phi) best = c;
+void place_at(Solid& solid, const Transform& rest, double t) {
+  const RigidOffset offset = solid.motion.at(t);
+  solid.shape.transform.translation = rest.translation + offset.translation;
+  solid.shape.transform.rotation = (offset.rotation * rest.rotation).normalized();
+  solid.shape.transform.scale = rest.scale;
+  solid.velocity = offset.velocity;
+}
+
+SolidSample nearest_solid(const std::vector<Solid>& solids, const Vec3& x) {
+  SolidSample best{{std::numeric_limits<float>::infinity(), Vec3::UnitY()}, 0};
+  for (std::size_t k = 0; k < solids.size(); ++k) {
+    const SdfSample c = solids[k].shape.sample(x);
+    if (c.phi < best.sdf.phi) best = {c, k};
   }
   return best;
 }
+
+SdfSample sample_solids(const std::vector<Solid>& solids, const Vec3& x) { return nearest_solid(solids, x).sdf; }
 
 }  // namespace drape

@@ -35,7 +35,12 @@ Stepper::Stepper(const ClothTopology& topology, std::vector<Solid> solids, StepS
       stretch_lambda_(topology.stretch.constraints.size()),
       bend_lambda_(topology.bending.constraints.size()),
       predicted_(topology.vertex_count),
-      corrections_(topology.vertex_count) {}
+      corrections_(topology.vertex_count) {
+  for (Solid& solid : solids_) {
+    rest_.push_back(solid.shape.transform);
+    place_at(solid, solid.shape.transform, 0.0);
+  }
+}
 
 void Stepper::substep(ClothState& s) {
   const float h = settings_.substep_dt();
@@ -70,8 +75,12 @@ void Stepper::substep(ClothState& s) {
   });
   stats_.predict_s += seconds_since(t0);
 
-  // 4. Collision handling: deepest points of faces, edges and vertices, then the velocity response.
+  // 4. Collision handling: deepest points of faces, edges and vertices, then the velocity response,
+  // against the solids where they are at the end of the substep.
   t0 = Clock::now();
+  time_ += static_cast<double>(h);
+  for (std::size_t k = 0; k < solids_.size(); ++k)
+    if (solids_[k].motion.moving()) place_at(solids_[k], rest_[k], time_);
   find_contacts(topology_, s.x, solids_, settings_.contact, contacts_, stats_.search);
   stats_.search_s = seconds_since(t0);
 

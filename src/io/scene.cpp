@@ -1,9 +1,11 @@
 #include <drape/io/scene.hpp>
 
 #include <drape/contact_response.hpp>
+#include <drape/io/level_set.hpp>
 #include <drape/io/mesh_io.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -342,11 +344,12 @@ const std::vector<SolidType>& solid_types() {
       {"cylinder", {"radius", "height"}},
       {"torus", {"major_radius", "minor_radius"}},
       {"union", {"children"}},
+      {"mesh", {"file", "fit", "voxel", "band", "sign", "thickness", "holes"}},
   };
   return types;
 }
 const Names kShapeFields = {"type", "translation", "rotation", "scale"};
-const Names kSolidOnlyFields = {"name", "friction"};
+const Names kSolidOnlyFields = {"name", "friction", "velocity", "angular_velocity", "keyframes"};
 
 Names solid_type_names() {
   Names names;
@@ -366,9 +369,15 @@ std::string read_shape_type(const Object& o, const Names& extra_fields) {
   return type;
 }
 
-Shape read_shape(const Object& o, const std::string& type);
+/// What reading a mesh solid needs beyond its own fields.
+struct SolidContext {
+  std::filesystem::path base_dir;  ///< relative files are taken from here
+  std::vector<std::string>& notes;  ///< Scene::notes
+};
 
-Union read_union(const Object& o) {
+Shape read_shape(const Object& o, const std::string& type, const SolidContext& context);
+
+Union read_union(const Object& o, const SolidContext& context) {
   const json& children = o.require("children");
   if (!children.is_array() || children.empty()) o.check().expected(o.path("children"), "a non-empty array of solids", children);
   Union u;
@@ -377,12 +386,111 @@ Union read_union(const Object& o) {
     for (std::string_view key : kSolidOnlyFields)
       if (child.has(key))
         o.check().fail(child.path(key), in_quotes(key) + " belongs to the top-level solid, not to a union child");
-    u.children.push_back(read_shape(child, read_shape_type(child, {})));
+    u.children.push_back(read_shape(child, read_shape_type(child, {}), context));
   }
   return u;
 }
 
-Shape read_shape(const Object& o, const std::string& type) {
+/// A mesh's level set needs a voxel count across it that fits in memory.
+constexpr float kMaxVoxelsAcross = 4096.0f;
+constexpr float kDefaultVoxelsAcross = 128.0f;
+
+std::string megabytes(std::size_t bytes) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f MB", static_cast<double>(bytes) / 1e6);
+  return text;
+}
+
+/// Where a level set came from, for Scene::notes.
+std::string level_set_note(const LevelSetResult& r) {
+  char text[160];
+  std::snprintf(text, sizeof text, "voxel %.3g m, %zu voxels, %s", static_cast<double>(r.level_set.grid->voxel()),
+                r.active_voxels, megabytes(r.sampler_bytes).c_str());
+  std::string note = text;
+  if (r.from_cache) return note + ", read from the cache " + r.cache_file.string();
+  std::snprintf(text, sizeof text, ", built in %.2f s", r.build_seconds);
+  note += text;
+  return note + (r.cache_file.empty() ? "" : ", cached as " + r.cache_file.string());
+}
+
+/// A `.vdb` level set as it is: only placed. A transform's uniform scale is exact for a distance.
+LevelSet read_vdb_solid(const Object& o, const std::filesystem::path& file, const SolidContext& context) {
+  for (std::string_view key : {"fit", "voxel", "band", "sign", "thickness", "holes"})
+    if (o.has(key)) o.check().fail(o.path(key), "field " + in_quotes(key) + " does not apply to a .vdb level set (it is built already)");
+  try {
+    const LevelSetResult r = read_level_set(file);
+    context.notes.push_back(o.path("file") + ": " + file.string() + ": level set, " + level_set_note(r));
+    return r.level_set;
+  } catch (const MeshError& e) {
+    o.check().fail(o.path("file"), std::string("cannot load the level set: ") + e.what());
+  }
+}
+
+/// A triangle mesh solid: read, checked for holes, fitted, and its level set built (or cached).
+/// The fit and scale are built into the level set, so its voxels are metres; `transform` keeps
+/// the rotation and translation (moving it needs no rebuild), with the fit's rest height applied.
+LevelSet read_mesh_solid(const Object& o, Transform& transform, const SolidContext& context) {
+  const std::filesystem::path file = context.base_dir / o.string("file", required);
+  std::string extension = file.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (extension == ".vdb") return read_vdb_solid(o, file, context);
+
+  SolidMesh mesh;
+  try {
+    mesh = read_solid_mesh(file);
+  } catch (const MeshError& e) {
+    o.check().fail(o.path("file"), std::string("cannot load the mesh: ") + e.what());
+  }
+  LevelSetSpec spec;
+  spec.sign = o.choice("sign", "signed", {"signed", "unsigned"}, "sign mode") == "signed" ? SignMode::Signed
+                                                                                          : SignMode::Unsigned;
+  if (spec.sign == SignMode::Unsigned)
+    spec.thickness = o.real("thickness", required, greater(0.0));
+  else if (o.has("thickness"))
+    o.check().fail(o.path("thickness"), "field 'thickness' applies to \"sign\": \"unsigned\" (a thin shell) only");
+  const bool fill = o.choice("holes", "refuse", {"refuse", "fill"}, "hole handling") == "fill";
+
+  std::string note;
+  try {
+    note = o.path("file") + ": " + file.string() + ": " + check_closed(mesh, file, spec.sign, fill);
+  } catch (const OpenMeshError& e) {
+    o.check().fail(o.path("file"), std::string(e.what()) +
+                                       "; set \"holes\": \"fill\" to cap the holes, or \"sign\": \"unsigned\" "
+                                       "with a \"thickness\" to make it a thin shell");
+  }
+
+  const Bounds bounds = bounds_of(mesh.positions);
+  float scale = transform.scale;
+  Vec3 centre = Vec3::Zero();
+  std::optional<float> rest_on;
+  if (o.has("fit")) {
+    if (o.has("scale")) o.check().fail(o.path("fit"), "give either 'scale' or 'fit', not both");
+    const Object fit = o.member("fit");
+    fit.allow({"size", "rest_on"});
+    centre = bounds.center();
+    if (fit.has("size")) scale = fit.real("size", required, greater(0.0)) / bounds.size().maxCoeff();
+    if (fit.has("rest_on")) rest_on = fit.real("rest_on", required);
+  }
+  for (Vec3& p : mesh.positions) p = scale * (p - centre);
+  transform.scale = 1.0f;
+  if (rest_on) {
+    float lowest = std::numeric_limits<float>::max();
+    for (const Vec3& p : mesh.positions) lowest = std::min(lowest, (transform.rotation * p).y());
+    transform.translation.y() = *rest_on - lowest;
+  }
+
+  const float extent = scale * bounds.size().maxCoeff();
+  spec.voxel = o.real("voxel", extent / kDefaultVoxelsAcross, greater(0.0));
+  if (extent / spec.voxel > kMaxVoxelsAcross)
+    o.check().fail(o.path("voxel"), "is too fine: " + show(extent / spec.voxel) + " voxels across the mesh (at most " +
+                                        show(kMaxVoxelsAcross) + ")");
+  spec.band_voxels = o.real("band", spec.band_voxels, at_least(2.0));
+  const LevelSetResult r = cached_level_set(mesh, spec, default_cache_dir());
+  context.notes.push_back(note + "; level set " + level_set_note(r));
+  return r.level_set;
+}
+
+Shape read_shape(const Object& o, const std::string& type, const SolidContext& context) {
   Shape shape;
   shape.transform.translation = o.vec3("translation", Vec3::Zero());
   shape.transform.rotation = o.rotation("rotation");
@@ -408,13 +516,42 @@ Shape read_shape(const Object& o, const std::string& type) {
     shape.geometry = Cylinder{o.real("radius", required, length), 0.5f * o.real("height", required, length)};
   } else if (type == "torus") {
     shape.geometry = Torus{o.real("major_radius", required, length), o.real("minor_radius", required, length)};
+  } else if (type == "mesh") {
+    shape.geometry = read_mesh_solid(o, shape.transform, context);
   } else {
-    shape.geometry = read_union(o);
+    shape.geometry = read_union(o, context);
   }
   return shape;
 }
 
-std::vector<Solid> read_solids(const Object& root) {
+/// Kinematic motion: constant velocities (angular in degrees per second) or keyframes.
+Motion read_motion(const Object& o) {
+  Motion m;
+  if (!o.has("keyframes")) {
+    m.velocity = o.vec3("velocity", Vec3::Zero());
+    m.angular_velocity = o.vec3("angular_velocity", Vec3::Zero()) * (3.14159265358979f / 180.0f);
+    return m;
+  }
+  for (std::string_view key : {"velocity", "angular_velocity"})
+    if (o.has(key)) o.check().fail(o.path(key), "give either 'keyframes' or '" + std::string(key) + "', not both");
+  const json& list = o.require("keyframes");
+  if (!list.is_array() || list.empty()) o.check().expected(o.path("keyframes"), "a non-empty array of keyframes", list);
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const Object key(o.check(), list[k], join(o.path("keyframes"), std::to_string(k)));
+    key.allow({"time", "translation", "rotation"});
+    Keyframe frame;
+    frame.time = key.number("time", required, at_least(0.0));
+    if (!m.keyframes.empty() && !(frame.time > m.keyframes.back().time))
+      o.check().fail(key.path("time"), "must be later than the keyframe before (" + show(m.keyframes.back().time) +
+                                           " s), got " + show(frame.time));
+    frame.translation = key.vec3("translation", Vec3::Zero());
+    frame.rotation = key.rotation("rotation");
+    m.keyframes.push_back(frame);
+  }
+  return m;
+}
+
+std::vector<Solid> read_solids(const Object& root, const SolidContext& context) {
   const json* list = root.find("solids");
   if (!list) return {};
   if (!list->is_array()) root.check().expected(root.path("solids"), "an array of solids", *list);
@@ -425,7 +562,8 @@ std::vector<Solid> read_solids(const Object& root) {
     Solid solid;
     solid.name = o.string("name", type + "#" + std::to_string(k));
     solid.friction = o.real("friction", 0.0f, at_least(0.0));
-    solid.shape = read_shape(o, type);
+    solid.shape = read_shape(o, type, context);
+    solid.motion = read_motion(o);
     solids.push_back(std::move(solid));
   }
   return solids;
@@ -743,7 +881,7 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   scene.frames = read_frames(root, scene.step.dt);
   read_cloth(root, base_dir, scene);
   scene.step.contact = read_contact(root);
-  scene.solids = read_solids(root);
+  scene.solids = read_solids(root, {base_dir, scene.notes});
   scene.metrics = read_metrics(root, scene.solids.size());
   scene.output = read_output(root);
   scene.document = document;

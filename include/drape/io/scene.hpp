@@ -56,6 +56,7 @@ struct Scene {
   MetricsConfig metrics;
   OutputSettings output;
   nlohmann::json document;  ///< the scene as read, after overrides (recorded beside each run)
+  std::vector<std::string> notes;  ///< what loading did that a user should know: level sets built or cached, holes capped
 };
 
 /// Reads, overrides (KEY=VALUE, see apply_override) and validates a scene file.
