@@ -1,5 +1,6 @@
-// Micro-benchmarks of the hot kernels: SDF samples, the deepest point of one triangle per solid
+// Micro-benchmarks of the hot kernels: SDF and level-set samples, the deepest point of one triangle per solid
 // type, one constraint pass, one whole substep. Run: build/release/bench/drape_bench
+#include <drape/level_set.hpp>
 #include <drape/stepper.hpp>
 
 #include <benchmark/benchmark.h>
@@ -53,6 +54,42 @@ void BM_SdfSample(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_SdfSample)->DenseRange(0, 4);
+
+/// The level set of a sphere of radius 0.25 sampled at 1/128 of its diameter, filled like one
+/// built from a mesh (drape::io::build_level_set), so the bench needs no mesh or OpenVDB.
+LevelSet sphere_level_set() {
+  constexpr float voxel = 0.5f / 128.0f, band = 8.0f * voxel, radius = 0.25f;
+  std::vector<LevelSetGrid::Brick> bricks;
+  const int reach = static_cast<int>((radius + band) / voxel) / LevelSetGrid::kCells + 1;
+  for (int bz = -reach; bz < reach; ++bz)
+    for (int by = -reach; by < reach; ++by)
+      for (int bx = -reach; bx < reach; ++bx) {
+        LevelSetGrid::Brick b{LevelSetGrid::kCells * LevelSetGrid::Coord(bx, by, bz), {}};
+        const Vec3 centre = voxel * (b.origin.cast<float>() + Vec3::Constant(0.5f * LevelSetGrid::kCells));
+        if (centre.norm() - radius > band) continue;
+        std::size_t k = 0;
+        for (int z = 0; z < LevelSetGrid::kSide; ++z)
+          for (int y = 0; y < LevelSetGrid::kSide; ++y)
+            for (int x = 0; x < LevelSetGrid::kSide; ++x)
+              b.samples[k++] = std::min(band, (voxel * (b.origin + LevelSetGrid::Coord(x, y, z)).cast<float>()).norm() - radius);
+        bricks.push_back(b);
+      }
+  return {std::make_shared<const LevelSetGrid>(voxel, band, bricks)};
+}
+
+/// phi + grad of a level set near its surface (the contact search's samples), ns per sample.
+void BM_LevelSetSample(benchmark::State& state) {
+  const Shape shape{sphere_level_set(), {}};
+  std::vector<Vec3> points;
+  std::mt19937 rng(1);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  std::uniform_real_distribution<float> shell(0.24f, 0.27f);
+  for (int i = 0; i < 1024; ++i) points.push_back(shell(rng) * Vec3(n(rng), n(rng), n(rng)).normalized());
+  std::size_t k = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(shape.sample(points[k++ & 1023]));
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_LevelSetSample);
 
 void BM_DeepestPointOnTriangle(benchmark::State& state) {
   const Shape shape = shape_of(static_cast<int>(state.range(0)));

@@ -6,6 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libtbb-dev nlohmann-json3-dev libcli11-dev libtinyobjloader-dev
+  libassimp-dev libopenvdb-dev libboost-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

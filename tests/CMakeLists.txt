@@ -10,6 +10,7 @@ function(drape_test name)
   target_compile_definitions(${name} PRIVATE
     DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DRAPE_SHARED_DIR="${DRAPE_SHARED_DIR}"
+    DRAPE_BINARY_DIR="${PROJECT_BINARY_DIR}"
     DRAPE_BINARY="$<TARGET_FILE:drape>")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
@@ -21,3 +22,5 @@ drape_test(test_physics test_physics.cpp)
 drape_test(test_scene test_scene.cpp)
 drape_test(test_mesh_io test_mesh_io.cpp)
 drape_test(test_cli test_cli.cpp)
+drape_test(test_level_set test_level_set.cpp)
+drape_test(test_moving test_moving.cpp)

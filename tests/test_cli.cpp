@@ -140,3 +140,17 @@ TEST_F(Cli, BadOptionsExitWithTwo) {
   EXPECT_EQ(drape("run --set cloth.resolution=zero --out " + (dir_ / "x").string()).code, 2);
   EXPECT_FALSE(fs::exists(dir_ / "x"));
 }
+
+TEST_F(Cli, SdfBuildsAVdbAndRefusesOpenMeshes) {
+  const std::string meshes = std::string(DRAPE_SHARED_DIR) + "/meshes/";
+  const fs::path vdb = dir_ / "spot.vdb";
+  const Result r = drape("sdf " + meshes + "spot.obj --voxel 0.05 --out " + vdb.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(vdb));
+  for (const char* part : {"5856 triangles, closed", "active voxels", "MB", "built in"})
+    EXPECT_NE(r.output.find(part), std::string::npos) << part << " in\n" << r.output;
+  const Result open = drape("sdf " + meshes + "teapot.obj --out " + (dir_ / "teapot.vdb").string());
+  EXPECT_EQ(open.code, 2);
+  EXPECT_NE(open.output.find("teapot.obj is not closed: 160 open edges"), std::string::npos) << open.output;
+  EXPECT_FALSE(fs::exists(dir_ / "teapot.vdb"));
+}

@@ -525,7 +525,7 @@ TEST_F(SceneFiles, UnknownSolidType) {
   json scene = small_scene();
   scene["solids"][0]["type"] = "cube";
   expect_error(write_json("cube.json", scene), "solids.0.type",
-               "unknown solid type 'cube' (valid: plane, sphere, box, rounded_box, capsule, cylinder, torus, union)");
+               "unknown solid type 'cube' (valid: plane, sphere, box, rounded_box, capsule, cylinder, torus, union, mesh)");
   scene["solids"][0]["type"] = "spere";
   expect_error(write_json("spere.json", scene), "solids.0.type", "unknown solid type 'spere' (did you mean 'sphere'?");
 }

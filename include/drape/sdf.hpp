@@ -12,6 +12,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -113,6 +114,11 @@ struct Shape {
 
 /// A scene solid: a shape, its contact material and its kinematic motion.
 struct Solid {
+  Solid() = default;
+  /// Not an aggregate, so {name, shape, friction} needs no initialiser for the members that follow.
+  Solid(std::string name_, Shape shape_, float friction_ = 0.0f, Motion motion_ = {})
+      : name(std::move(name_)), shape(std::move(shape_)), friction(friction_), motion(std::move(motion_)) {}
+
   std::string name;
   Shape shape;            ///< placement now: at rest as given, moved by the Stepper in its copies
   float friction = 0.0f;  ///< Coulomb coefficient (static = kinetic)

@@ -1,0 +1,129 @@
+// Moving solids and mesh solids in whole runs: keyframes, contacts relative to a moving surface
+// (turntable, rising plane), and sheets draped over scanned and modelled meshes.
+#include <drape/io/run.hpp>
+#include <drape/io/scene.hpp>
+#include <drape/level_set.hpp>
+#include <drape/stepper.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+using namespace drape;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kScenes = fs::path(DRAPE_SOURCE_DIR) / "scenes";
+const fs::path kMeshes = fs::path(DRAPE_SHARED_DIR) / "meshes";
+constexpr float kPi = 3.14159265358979f;
+
+io::Scene scene(const std::string& name, std::vector<std::string> overrides = {}) {
+  // Level sets built by one test process are read by the next from the build tree's cache.
+  setenv("DRAPE_CACHE_DIR", DRAPE_BINARY_DIR "/test-cache", 1);
+  return io::load_scene(kScenes / (name + ".json"), overrides);
+}
+
+/// The sheet's angular velocity about the vertical axis through `axis_point`: the rigid rotation
+/// rate that best fits its velocities, sum (r x v).y / sum |r_xz|^2.
+float spin_rate(const ClothState& s, const Vec3& axis_point) {
+  double moment = 0.0, inertia = 0.0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Vec3 r = s.x[i] - axis_point;
+    moment += r.z() * s.v[i].x() - r.x() * s.v[i].z();
+    inertia += r.x() * r.x() + r.z() * r.z();
+  }
+  return static_cast<float>(moment / inertia);
+}
+
+}  // namespace
+
+TEST(Motion, KeyframesInterpolateAndHold) {
+  Motion m;
+  m.keyframes = {{1.0, Vec3(0, 0, 0), Quat::Identity()},
+                 {3.0, Vec3(2, 0, 0), axis_angle_degrees(Vec3::UnitY(), 90.0f)}};
+  const RigidOffset before = m.at(0.5), middle = m.at(2.0), after = m.at(4.0);
+  EXPECT_TRUE(before.translation.isZero());
+  EXPECT_TRUE(before.velocity.linear.isZero());
+  EXPECT_TRUE(middle.translation.isApprox(Vec3(1, 0, 0)));
+  EXPECT_TRUE(middle.rotation.isApprox(axis_angle_degrees(Vec3::UnitY(), 45.0f), 1e-5f));
+  EXPECT_TRUE(middle.velocity.linear.isApprox(Vec3(1, 0, 0)));
+  EXPECT_TRUE(middle.velocity.angular.isApprox(Vec3(0, 0.25f * kPi, 0), 1e-5f));
+  EXPECT_TRUE(after.translation.isApprox(Vec3(2, 0, 0)));
+  EXPECT_TRUE(after.velocity.angular.isZero());
+
+  Motion spin;
+  spin.velocity = Vec3(0, 1, 0);
+  spin.angular_velocity = Vec3(0, kPi, 0);
+  Solid solid{"s", {Sphere{0.1f}, {}}, 0.0f, spin};
+  Transform rest;
+  rest.translation = Vec3(1, 0, 0);
+  place_at(solid, rest, 0.5);
+  EXPECT_TRUE(solid.shape.transform.translation.isApprox(Vec3(1, 0.5f, 0)));
+  EXPECT_TRUE(solid.shape.transform.rotation.isApprox(axis_angle_degrees(Vec3::UnitY(), 90.0f), 1e-5f));
+  // A point 1 m from the axis in +x moves at (0, 1, -pi): linear plus omega x r.
+  EXPECT_TRUE(solid.surface_velocity(Vec3(2, 0.5f, 0)).isApprox(Vec3(0, 1, -kPi), 1e-5f));
+}
+
+TEST(Motion, ResponseIsRelativeToTheSurface) {
+  // A vertex resting on a surface that moves at u keeps u: no normal velocity relative to it, and
+  // friction acts on the tangential velocity relative to it.
+  VertexCorrection c;
+  c.dp = Vec3(0, 0.002f, 0);
+  c.normal = Vec3::UnitY();
+  c.contributions = 1;
+  c.friction = 10.0f;  // sticks
+  c.surface_velocity = Vec3(0.5f, 0.3f, 0);
+  std::vector<Vec3> v{Vec3(0, -1, 0)};
+  apply_response(ResponseMethod::Proposed, 0.002f, std::span<const VertexCorrection>(&c, 1), v);
+  EXPECT_TRUE(v[0].isApprox(Vec3(0.5f, 0.3f + 1.0f, 0))) << v[0].transpose();
+}
+
+TEST(Turntable, SheetTurnsWithTheTurntable) {
+  const io::Scene s = scene("turntable");
+  const ClothTopology topology = build_topology(s.cloth);
+  ClothState state = make_state(s.cloth, s.mass, s.pins);
+  release(state, s.initial_velocity, s.step);
+  Stepper stepper(topology, s.solids, s.step);
+  const float table = s.solids[0].motion.angular_velocity.y();
+  ASSERT_NEAR(table, 60.0f * kPi / 180.0f, 1e-6f);
+  for (int frame = 0; frame < 100; ++frame) stepper.frame(state);  // lands at once, spins up by 1 s
+  const float sheet = spin_rate(state, Vec3::Zero());
+  EXPECT_NEAR(sheet, table, 0.05f * table) << "sheet " << sheet << " rad/s, turntable " << table << " rad/s";
+  for (std::size_t i = 0; i < state.size(); ++i) ASSERT_GT(state.x[i].y(), -1e-3f) << "vertex " << i;
+}
+
+TEST(RisingPlane, CarriesTheSheetWithoutSinkingIn) {
+  const io::RunResult r = io::run_scene(scene("rising_plane"), {});
+  EXPECT_LT(r.metrics.max_penetration, 1e-3f) << "max_penetration " << r.metrics.max_penetration << " m";
+  // At 3 s the plane is at y = 0.6 and the sheet rests on it.
+  EXPECT_NEAR(r.substeps.back().centre_y, 0.6f, 0.005f);
+  EXPECT_GT(r.substeps.back().contacts, 1000u);
+}
+
+namespace {
+
+/// A sheet dropped over a mesh of ../shared/meshes in the `mesh` scene, coarsened and cut to the
+/// landing (it lands at about 0.35 s) to keep the suite quick.
+void expect_drapes(const std::string& mesh) {
+  const float voxel = 0.5f / 128.0f;  // the default: 1/128 of the fitted 0.5 m
+  const io::Scene s = scene("mesh", {"solids.0.file=" + (kMeshes / mesh).string(), "solids.0.holes=fill",
+                                     "cloth.resolution=20", "duration=1.0"});
+  const io::RunResult r = io::run_scene(s, {});
+  EXPECT_GT(r.substeps.back().contacts, 5u) << "the sheet rests on the " << mesh;
+  EXPECT_LT(r.substeps.back().penetration, voxel) << "no vertex ends inside by more than a voxel";
+}
+
+}  // namespace
+
+TEST(MeshScene, SheetDrapesOverTheBunny) { expect_drapes("stanford-bunny.obj"); }
+TEST(MeshScene, SheetDrapesOverSpot) { expect_drapes("spot.obj"); }
+
+TEST(MeshScene, ShippedTorusKnotScene) {
+  const io::Scene s = scene("mesh", {"solids.0.file=" DRAPE_BINARY_DIR "/meshes/torus_knot.obj", "duration=0.6"});
+  ASSERT_TRUE(std::holds_alternative<LevelSet>(s.solids[0].shape.geometry));
+  EXPECT_NE(s.notes.at(0).find("12288 triangles, closed"), std::string::npos) << s.notes[0];
+  const io::RunResult r = io::run_scene(s, {});
+  EXPECT_GT(r.substeps.back().contacts, 20u);
+  EXPECT_LT(r.substeps.back().penetration, 0.5f / 128.0f);
+}
