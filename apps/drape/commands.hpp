@@ -12,5 +12,6 @@ constexpr int kExitBadInput = 2;  ///< bad options, scene, mesh or output direct
 void add_run_command(CLI::App& app, int& exit_code);
 void add_render_command(CLI::App& app, int& exit_code);
 void add_compare_command(CLI::App& app, int& exit_code);
+void add_sdf_command(CLI::App& app, int& exit_code);
 
 }  // namespace drape::cli

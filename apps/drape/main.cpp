@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   drape::cli::add_run_command(app, exit_code);
   drape::cli::add_render_command(app, exit_code);
   drape::cli::add_compare_command(app, exit_code);
+  drape::cli::add_sdf_command(app, exit_code);
 
   try {
     app.parse(argc, argv);

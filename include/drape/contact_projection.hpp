@@ -20,8 +20,9 @@ void reevaluate_contacts(const ClothTopology& topology, std::span<const Vec3> p,
 
 /// Moves p by the gathered corrections, then applies Coulomb friction at position level (Macklin et
 /// al. 2014, "Unified Particle Physics for Real-Time Applications", eq. 24): the tangential
-/// displacement of the substep is removed when it is within mu times the normal correction
-/// (static), else shortened by that much (kinetic).
-void project_contacts(std::span<const VertexCorrection> corrections, std::span<const Vec3> x, std::span<Vec3> p);
+/// displacement of the substep, relative to the solid's surface, is removed when it is within mu
+/// times the normal correction (static), else shortened by that much (kinetic).
+void project_contacts(std::span<const VertexCorrection> corrections, std::span<const Vec3> x, std::span<Vec3> p,
+                      float dt_s);
 
 }  // namespace drape

@@ -58,6 +58,7 @@ struct Contact {
   float depth = 0.0f;           ///< -C = thickness - phi(p); the constraint is violated when > 0
   bool found = false;           ///< the element came within thickness + margin of the solid
   bool active() const { return found && depth > 0.0f; }
+  Vec3 point = Vec3::Zero();    ///< the contact point p (world): where the solid's surface velocity is taken
 };
 
 /// The result of one search: a slot per (solid, element), slot = solid * element_count + element.

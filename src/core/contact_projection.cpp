@@ -13,9 +13,9 @@ void reevaluate(const Shape& shape, const std::vector<std::array<Index, K>>& ele
     for (std::size_t e = range.begin(); e != range.end(); ++e) {
       Contact& c = slots[e];
       if (!c.found) continue;
-      Vec3 point = Vec3::Zero();
-      for (std::size_t k = 0; k < K; ++k) point += c.weights[static_cast<Eigen::Index>(k)] * p[elements[e][k]];
-      const SdfSample s = shape.sample(point);
+      c.point = Vec3::Zero();
+      for (std::size_t k = 0; k < K; ++k) c.point += c.weights[static_cast<Eigen::Index>(k)] * p[elements[e][k]];
+      const SdfSample s = shape.sample(c.point);
       c.depth = thickness - s.phi;
       c.normal = s.grad;
     }
@@ -40,6 +40,7 @@ void reevaluate_contacts(const ClothTopology& topology, std::span<const Vec3> p,
           for (std::size_t i = range.begin(); i != range.end(); ++i) {
             if (!slots[i].found) continue;
             const SdfSample sample = shape.sample(p[i]);
+            slots[i].point = p[i];
             slots[i].depth = thickness - sample.phi;
             slots[i].normal = sample.grad;
           }
@@ -49,13 +50,14 @@ void reevaluate_contacts(const ClothTopology& topology, std::span<const Vec3> p,
   }
 }
 
-void project_contacts(std::span<const VertexCorrection> corrections, std::span<const Vec3> x, std::span<Vec3> p) {
+void project_contacts(std::span<const VertexCorrection> corrections, std::span<const Vec3> x, std::span<Vec3> p,
+                      float dt_s) {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.size(), 2048), [&](const auto& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       const VertexCorrection& c = corrections[i];
       if (c.contributions == 0) continue;
       p[i] += c.dp;
-      const Vec3 moved = p[i] - x[i];
+      const Vec3 moved = p[i] - x[i] - dt_s * c.surface_velocity;
       const Vec3 tangential = moved - moved.dot(c.normal) * c.normal;
       const float length = tangential.norm();
       const float limit = c.friction * c.dp.norm();

@@ -37,7 +37,12 @@ Stepper::Stepper(const ClothTopology& topology, std::vector<Solid> solids, StepS
       stretch_lambda_(topology.stretch.constraints.size()),
       bend_lambda_(topology.bending.constraints.size()),
       predicted_(topology.vertex_count),
-      corrections_(topology.vertex_count) {}
+      corrections_(topology.vertex_count) {
+  for (Solid& solid : solids_) {
+    rest_.push_back(solid.shape.transform);
+    place_at(solid, solid.shape.transform, 0.0);
+  }
+}
 
 float Stepper::speculative_margin(const ClothState& s) const {
   // Far enough to catch every element that can reach a solid during the next substep: twice the
@@ -56,12 +61,17 @@ float Stepper::speculative_margin(const ClothState& s) const {
 void Stepper::project_contacts_on_p(ClothState& s) {
   reevaluate_contacts(topology_, s.p, solids_, settings_.contact.thickness, contacts_);
   gather_corrections(topology_, s.inv_mass, contacts_, solids_, corrections_);
-  project_contacts(corrections_, s.x, s.p);
+  project_contacts(corrections_, s.x, s.p, settings_.substep_dt());
 }
 
 void Stepper::substep(ClothState& s) {
   const float h = settings_.substep_dt();
   const Vec3 g = settings_.gravity;
+  // Moving solids are placed where they are at the end of the substep: the stable response's
+  // contacts inside the solve and the collision handling of step 4 both meet them there.
+  time_ += static_cast<double>(h);
+  for (std::size_t k = 0; k < solids_.size(); ++k)
+    if (solids_[k].motion.moving()) place_at(solids_[k], rest_[k], time_);
   auto t0 = Clock::now();
 
   // 1. Predict: v += g dt_s; p = x + v dt_s. Pinned vertices (inverse mass 0) stay where they are.
@@ -94,7 +104,8 @@ void Stepper::substep(ClothState& s) {
   });
   stats_.predict_s += seconds_since(t0);
 
-  // 4. Collision handling: deepest points of faces, edges and vertices, then the velocity response.
+  // 4. Collision handling: deepest points of faces, edges and vertices, then the velocity response,
+  // against the solids where they are at the end of the substep.
   t0 = Clock::now();
   ContactSettings search = settings_.contact;
   if (stable) search.margin = speculative_margin(s);

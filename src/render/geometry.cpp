@@ -152,6 +152,16 @@ DrawMesh local_mesh(const Torus& s, const Vec3&, float) {
   return revolve({p}, 96);
 }
 
+DrawMesh local_mesh(const LevelSet& s, const Vec3&, float) {
+  DrawMesh m;
+  if (!s.surface) return m;  // a bare .vdb level set: nothing to draw it from
+  m.positions = s.surface->positions;
+  m.triangles = s.surface->triangles;
+  m.normals = vertex_normals(m.positions, m.triangles);
+  m.grid_uv.assign(m.positions.size(), Vec2::Zero());
+  return m;
+}
+
 void to_world(DrawMesh& m, const Transform& t) {
   for (Vec3& x : m.positions) x = t.to_world(x);
   for (Vec3& n : m.normals) n = t.direction_to_world(n);
