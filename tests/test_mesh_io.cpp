@@ -166,7 +166,7 @@ TEST_F(MeshFiles, MissingFile) {
 TEST_F(MeshFiles, NoFaces) {
   EXPECT_EQ(read_error(write("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n")),
             (dir_ / "points.obj").string() + ": no faces");
-  EXPECT_EQ(read_error(write("empty.obj", "")), (dir_ / "empty.obj").string() + ": no faces");
+  EXPECT_EQ(read_error(write("empty.obj", "")), (dir_ / "empty.obj").string() + ": the file is empty");
 }
 
 TEST_F(MeshFiles, IndexOutOfRange) {

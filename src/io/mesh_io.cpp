@@ -1,15 +1,14 @@
 #include <drape/io/mesh_io.hpp>
 
+#include <drape/io/mesh_check.hpp>
+
 #include <tiny_obj_loader.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <charconv>
-#include <cmath>
 #include <cstring>
 #include <fstream>
-#include <limits>
 #include <sstream>
 #include <string_view>
 #include <system_error>
@@ -21,10 +20,6 @@ namespace {
 
 [[noreturn]] void fail(const std::filesystem::path& file, const std::string& message) {
   throw MeshError(file.string() + ": " + message);
-}
-
-[[noreturn]] void fail_at(const std::filesystem::path& file, std::size_t line, const std::string& message) {
-  throw MeshError(file.string() + ":" + std::to_string(line) + ": " + message);
 }
 
 std::string read_text(const std::filesystem::path& file) {
@@ -48,39 +43,6 @@ std::string one_line(std::string_view text) {
   }
   while (!out.empty() && out.back() == ' ') out.pop_back();
   return out;
-}
-
-/// tinyobjloader reads "nan", "1e99x" or a missing coordinate as 0 without a word, so the vertex
-/// lines are checked here first: three coordinates, each a number that is finite as a float.
-void check_vertex_lines(const std::filesystem::path& file, std::string_view text) {
-  std::size_t line_number = 0;
-  while (!text.empty()) {
-    ++line_number;
-    const std::size_t end = text.find('\n');
-    std::string_view line = text.substr(0, end);
-    text = end == std::string_view::npos ? std::string_view{} : text.substr(end + 1);
-
-    auto next_token = [&line]() {
-      const std::size_t begin = std::min(line.find_first_not_of(" \t\r"), line.size());
-      line.remove_prefix(begin);
-      const std::size_t length = std::min(line.find_first_of(" \t\r"), line.size());
-      const std::string_view token = line.substr(0, length);
-      line.remove_prefix(length);
-      return token;
-    };
-    if (next_token() != "v") continue;
-    for (int axis = 0; axis < 3; ++axis) {
-      const std::string_view token = next_token();
-      if (token.empty()) fail_at(file, line_number, "a vertex needs three coordinates");
-      double value = 0.0;
-      const auto [ptr, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
-      const bool number = ec != std::errc::invalid_argument && ptr == token.data() + token.size();
-      if (!number) fail_at(file, line_number, "vertex coordinate '" + std::string(token) + "' is not a number");
-      if (ec == std::errc::result_out_of_range || !std::isfinite(value) ||
-          std::abs(value) > std::numeric_limits<float>::max())
-        fail_at(file, line_number, "vertex coordinate '" + std::string(token) + "' is not a finite float");
-    }
-  }
 }
 
 void append_number(std::string& out, auto value) {
@@ -138,19 +100,19 @@ std::string ply_bytes(std::span<const Vec3> positions, std::span<const Triangle>
 
 }  // namespace
 
-ClothMesh read_obj(const std::filesystem::path& file) {
+ClothMesh read_obj(const std::filesystem::path& file, std::vector<std::string>* warnings) {
   const std::string text = read_text(file);
-  check_vertex_lines(file, text);
+  check_obj_text(file, text);
 
   tinyobj::attrib_t attrib;
   std::vector<tinyobj::shape_t> shapes;
   std::vector<tinyobj::material_t> materials;
-  std::string warnings, errors;
+  std::string parser_warnings, errors;
   std::istringstream in(text);
   // Polygons are kept whole (triangulate = false) and fanned below once their indices are checked:
   // tinyobjloader's own triangulation reads the corner positions before anything validated them.
   // No material reader: a cloth needs no materials, and a missing .mtl must not fail the mesh.
-  if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warnings, &errors, &in, nullptr, false))
+  if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &parser_warnings, &errors, &in, nullptr, false))
     fail(file, one_line(errors.empty() ? "cannot parse the file" : errors));
 
   ClothMesh mesh;
@@ -176,8 +138,7 @@ ClothMesh read_obj(const std::filesystem::path& file) {
       for (std::size_t k = 1; k + 1 < face.size(); ++k) mesh.triangles.push_back({face[0], face[k], face[k + 1]});
     }
   }
-  if (mesh.triangles.empty()) fail(file, "no faces");
-  return mesh;
+  return check_mesh(std::move(mesh), file, warnings);
 }
 
 void write_mesh(const std::filesystem::path& file, MeshFormat format, std::span<const Vec3> positions,

@@ -7,6 +7,7 @@
 #include <span>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace drape::io {
 
@@ -16,9 +17,10 @@ class MeshError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Reads a triangle mesh (polygons are fan-triangulated). Throws MeshError on a missing or
-/// unreadable file, no faces, indices out of range or non-finite coordinates.
-ClothMesh read_obj(const std::filesystem::path& file);
+/// Reads a triangle mesh (polygons are fan-triangulated), checked and repaired by check_obj_text
+/// and check_mesh (mesh_check.hpp): throws MeshError on a missing, unreadable or invalid file; the
+/// repairs made are described in `warnings` when given.
+ClothMesh read_obj(const std::filesystem::path& file, std::vector<std::string>* warnings = nullptr);
 
 enum class MeshFormat { Obj, Ply };
 void write_mesh(const std::filesystem::path& file, MeshFormat format, std::span<const Vec3> positions,
