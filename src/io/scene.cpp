@@ -6,13 +6,16 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <limits>
 #include <optional>
-#include <tuple>
 #include <sstream>
+#include <tuple>
 #include <utility>
+
+#include <unistd.h>
 
 namespace drape::io {
 
@@ -440,7 +443,34 @@ const Names kMeshFields = {"file", "scale"};
 /// make_grid indexes vertices with int; this keeps columns x rows far inside that range.
 constexpr int kMaxResolution = 16384;
 
-GridSpec read_grid(const Object& o) {
+/// About how many bytes a run of a cloth of this size needs: mesh and state, topology and its
+/// colouring scratch, the stepper's scratch, one contact slot per element and solid, the metrics.
+double run_bytes(double vertices, double triangles, double solids) {
+  const double edges = 1.5 * triangles;  // each triangle has three edges, most shared by two
+  const double contact = solids * sizeof(Contact);
+  const double colouring = 2 * sizeof(std::vector<bool>) + 2 * 16.0;  // two bit rows per vertex, heap blocks
+  const double per_vertex = 7 * sizeof(Vec3) + 4 * sizeof(float) + 2 * sizeof(double) + sizeof(VertexCorrection) +
+                            4 * sizeof(std::size_t) + colouring + contact;
+  const double per_triangle = 2 * sizeof(Triangle) + 3 * sizeof(Incidence) + contact;
+  const double hash_entry = 2 * sizeof(void*) + sizeof(std::uint64_t) + 3 * sizeof(Index);  // build_topology's edge map
+  const double per_edge = sizeof(Edge) + 2 * sizeof(DistanceConstraint) + 2 * sizeof(float) + 2 * sizeof(Incidence) +
+                          hash_entry + contact;
+  return vertices * per_vertex + triangles * per_triangle + edges * per_edge;
+}
+
+std::string gibibytes(double bytes) { return show(bytes / (1024.0 * 1024.0 * 1024.0)) + " GiB"; }
+
+/// Refuses a cloth that would not fit in this machine's memory, before anything is allocated.
+void check_memory(const Object& o, const std::string& path, const GridSpec& spec, std::size_t solids) {
+  const double columns = spec.columns, rows = spec.rows;
+  const double needed = run_bytes(columns * rows, 2 * (columns - 1) * (rows - 1), static_cast<double>(solids));
+  const double physical = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * static_cast<double>(::sysconf(_SC_PAGE_SIZE));
+  if (physical > 0 && needed > physical)
+    o.check().fail(path, "a " + std::to_string(spec.columns) + " x " + std::to_string(spec.rows) + " grid needs about " +
+                             gibibytes(needed) + " of memory to simulate; this machine has " + gibibytes(physical));
+}
+
+GridSpec read_grid(const Object& o, std::size_t solids) {
   GridSpec spec;
   spec.size = o.vec2("size", spec.size, greater(0.0));
   if (const json* resolution = o.find("resolution")) {
@@ -454,25 +484,20 @@ GridSpec read_grid(const Object& o) {
     } else {
       o.check().expected(path, "an integer N or [columns, rows]", *resolution);
     }
+    check_memory(o, path, spec, solids);
   }
   return spec;
 }
 
-ClothMesh read_mesh_cloth(const Object& o, const std::filesystem::path& base_dir) {
+ClothMesh read_mesh_cloth(const Object& o, const std::filesystem::path& base_dir, std::vector<std::string>& warnings) {
   const std::string file = o.string("file", required);
   const float scale = o.real("scale", 1.0f, greater(0.0));
   ClothMesh mesh;
   try {
-    mesh = read_obj(base_dir / file);
+    mesh = read_obj(base_dir / file, &warnings);
   } catch (const MeshError& e) {
     o.check().fail(o.path("file"), std::string("cannot load the mesh: ") + e.what());
   }
-  double area = 0.0;
-  for (const Triangle& t : mesh.triangles) {
-    const auto& x = mesh.positions;
-    area += (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]).norm();
-  }
-  if (!(area > 0.0)) o.check().fail(o.path("file"), "the mesh has zero area, so the cloth would have no mass");
   for (Vec3& p : mesh.positions) p *= scale;
   return mesh;
 }
@@ -517,12 +542,13 @@ void read_cloth(const Object& root, const std::filesystem::path& base_dir, Scene
   const Vec3 translation = o.vec3("translation", Vec3::Zero());
   const Quat rotation = o.rotation("rotation");
   if (grid) {
-    GridSpec spec = read_grid(o);
+    const json* solids = root.find("solids");
+    GridSpec spec = read_grid(o, solids && solids->is_array() ? solids->size() : 0);
     spec.center = translation;
     spec.rotation = rotation;
     scene.cloth = make_grid(spec);
   } else {
-    scene.cloth = read_mesh_cloth(o, base_dir);
+    scene.cloth = read_mesh_cloth(o, base_dir, scene.warnings);
     for (Vec3& p : scene.cloth.positions) p = translation + rotation * p;
   }
 
@@ -554,6 +580,27 @@ ContactSettings read_contact(const Object& root) {
   c.vertices = o.boolean("vertices", c.vertices);
   c.closed_form = o.boolean("closed_form", c.closed_form);
   return c;
+}
+
+/// A contact offset thicker than the cloth's edges is coarser than the cloth resting on it: the
+/// offset surfaces of neighbouring faces, edges and vertices overlap and push the sheet apart.
+void check_thickness(const Object& root, const ClothMesh& cloth, float thickness) {
+  float shortest = std::numeric_limits<float>::infinity();
+  for (const Triangle& t : cloth.triangles)
+    for (std::size_t k = 0; k < 3; ++k)
+      shortest = std::min(shortest, (cloth.positions[t[k]] - cloth.positions[t[(k + 1) % 3]]).norm());
+  if (thickness > shortest)
+    root.check().fail(join("contact", "thickness"), "must be <= the cloth's shortest edge (" + show(shortest) +
+                                                        " m), got " + show(thickness));
+}
+
+Guards read_guards(const Object& root) {
+  const Object o = root.member("guards");
+  o.allow({"max_speed", "max_strain"});
+  Guards g;
+  g.max_speed = o.real("max_speed", g.max_speed, greater(0.0));
+  g.max_strain = o.real("max_strain", g.max_strain, greater(0.0));
+  return g;
 }
 
 MetricsConfig read_metrics(const Object& root, std::size_t solid_count) {
@@ -730,9 +777,10 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   const Checker check(source);
   const Object root(check, document, "");
   root.allow({"name", "description", "method", "duration", "frames", "time_step", "substeps", "iterations", "gravity",
-              "cloth", "contact", "solids", "metrics", "output"});
+              "cloth", "contact", "solids", "metrics", "output", "guards"});
   Scene scene;
   scene.source = source;
+  scene.base_dir = base_dir;
   scene.name = root.string("name", std::filesystem::path(source).stem().string());
   scene.description = root.string("description", std::string());
   scene.step.method = read_method(root, scene.step.method);
@@ -743,9 +791,11 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   scene.frames = read_frames(root, scene.step.dt);
   read_cloth(root, base_dir, scene);
   scene.step.contact = read_contact(root);
+  check_thickness(root, scene.cloth, scene.step.contact.thickness);
   scene.solids = read_solids(root);
   scene.metrics = read_metrics(root, scene.solids.size());
   scene.output = read_output(root);
+  scene.guards = read_guards(root);
   scene.document = document;
   return scene;
 }

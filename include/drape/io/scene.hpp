@@ -42,10 +42,20 @@ struct OutputSettings {
   int every = 1;               ///< write a mesh every this many frames
 };
 
+/// Run-time guards (docs/scenes.md, `guards`): the run stops at the first frame that trips one.
+struct Guards {
+  float max_speed = 100.0f;  ///< m/s; a vertex faster than this has blown up (cloth never moves so fast)
+  /// Largest edge strain |l / l0 - 1| that may keep growing: above it, strain that grows over
+  /// kStrainGrowthFrames frames in a row means the constraints are diverging.
+  float max_strain = 1.0f;
+};
+inline constexpr int kStrainGrowthFrames = 5;
+
 struct Scene {
   std::string name;         ///< defaults to the file's stem
   std::string description;
   std::string source;       ///< the file it was read from, or "<built-in>"
+  std::filesystem::path base_dir;  ///< relative file paths in the document are taken from here
   ClothMesh cloth;
   MassSpec mass;
   std::vector<Index> pins;  ///< pinned vertex indices (sorted, unique)
@@ -55,7 +65,9 @@ struct Scene {
   int frames = 300;         ///< run length in frames of step.dt
   MetricsConfig metrics;
   OutputSettings output;
+  Guards guards;
   nlohmann::json document;  ///< the scene as read, after overrides (recorded beside each run)
+  std::vector<std::string> warnings;  ///< repairs made to its mesh files, one line each
 };
 
 /// Reads, overrides (KEY=VALUE, see apply_override) and validates a scene file.
