@@ -46,7 +46,9 @@ target_compile_features(drape_core PUBLIC cxx_std_20)
 add_library(drape_io
   src/io/scene.cpp
   src/io/mesh_io.cpp
-  src/io/run.cpp)
+  src/io/mesh_check.cpp
+  src/io/run.cpp
+  src/io/checkpoint.cpp)
 add_library(drape::io ALIAS drape_io)
 set_target_properties(drape_io PROPERTIES EXPORT_NAME io OUTPUT_NAME drape_io)
 target_link_libraries(drape_io PUBLIC drape_core nlohmann_json::nlohmann_json

@@ -2,6 +2,8 @@
 // libraries. Exit codes: 0 success, 1 the work failed, 2 bad input (options, scene, output directory).
 #include "commands.hpp"
 
+#include <cstdio>
+
 int main(int argc, char** argv) {
   CLI::App app{"drape: cloth simulation with stable, trembling-free SDF contact (sub-stepped XPBD)"};
   app.set_version_flag("--version", std::string("drape ") + DRAPE_VERSION);
@@ -13,8 +15,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? drape::cli::kExitSuccess : drape::cli::kExitBadInput;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    // One line, as every other refusal: CLI11's own report adds a second.
+    std::fprintf(stderr, "drape: %s (see drape --help)\n", e.what());
+    return drape::cli::kExitBadInput;
   }
   return exit_code;
 }

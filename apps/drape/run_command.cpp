@@ -5,7 +5,9 @@
 #include <drape/io/run.hpp>
 #include <drape/io/scene.hpp>
 
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -19,9 +21,30 @@ struct RunArgs {
   std::optional<int> frames;
   std::optional<double> seconds;
   int threads = 0;
+  int checkpoint_every = 10;
+  std::string resume_dir;
   std::vector<std::string> overrides;
   bool quiet = false, force = false;
 };
+
+// SIGINT / SIGTERM ask the run to stop after the frame it is in (RunOptions::stop); the handler
+// is reset to the default at once, so a second Ctrl-C ends drape without waiting.
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler stores to it");
+std::atomic<bool> stop_requested{false};
+volatile std::sig_atomic_t stop_signal = 0;
+
+extern "C" void request_stop(int signal) {
+  stop_signal = signal;
+  stop_requested.store(true);
+}
+
+void install_stop_handlers() {
+  struct sigaction action {};
+  action.sa_handler = request_stop;
+  action.sa_flags = SA_RESETHAND;
+  sigemptyset(&action.sa_mask);
+  for (const int signal : {SIGINT, SIGTERM}) sigaction(signal, &action, nullptr);
+}
 
 /// Command-line choices become part of the scene document, so scene.json records what was run
 /// and the scene validation checks them like any other field.
@@ -68,23 +91,41 @@ void print_summary(const drape::io::Scene& scene, const drape::io::RunResult& r,
 int run_command(const RunArgs& a) {
   drape::io::Scene scene;
   std::string out_dir;
+  std::optional<drape::io::Checkpoint> resume;
   try {
-    scene = load(a);
-    out_dir = a.out_dir.empty() ? "out/" + scene.name : a.out_dir;
-    drape::io::prepare_output_dir(out_dir, a.force);
+    if (a.resume_dir.empty()) {
+      scene = load(a);
+      out_dir = a.out_dir.empty() ? "out/" + scene.name : a.out_dir;
+      drape::io::prepare_output_dir(out_dir, a.force);
+    } else {
+      drape::io::ResumePoint point = drape::io::prepare_resume(a.resume_dir);
+      scene = std::move(point.scene);
+      resume = std::move(point.checkpoint);
+      out_dir = a.resume_dir;
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "drape run: %s\n", e.what());
     return kExitBadInput;
   }
+  for (const std::string& warning : scene.warnings) std::fprintf(stderr, "drape run: warning: %s\n", warning.c_str());
   drape::cli::ProgressBar progress(stderr, !a.quiet);
   drape::io::RunOptions options;
   options.out_dir = out_dir;
   options.force = a.force;
   options.threads = a.threads;
+  options.checkpoint_every = a.checkpoint_every;
+  options.keep_substeps = false;  // the rows go to metrics.csv: memory stays flat however long the run
+  options.stop = &stop_requested;
   options.on_frame = [&](int done, int total) { progress.update(done, total); };
+  install_stop_handlers();
   try {
-    const drape::io::RunResult result = drape::io::run_scene(scene, options);
+    const drape::io::RunResult result = drape::io::run_scene(scene, options, resume ? &*resume : nullptr);
     progress.finish();
+    if (result.interrupted) {
+      std::fprintf(stderr, "drape run: interrupted after frame %d of %d; continue with: drape run --resume %s\n",
+                   result.frames, scene.frames, out_dir.c_str());
+      return 128 + static_cast<int>(stop_signal);  // the shell's code for death by that signal
+    }
     if (!a.quiet) print_summary(scene, result, out_dir);
   } catch (const std::exception& e) {
     progress.finish();
@@ -99,22 +140,37 @@ int run_command(const RunArgs& a) {
 void add_run_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* run = app.add_subcommand("run", "Simulate a JSON scene and write meshes, metrics.csv and summary.json");
-  run->add_option("scene", args->scene_file, "Scene file (JSON, see docs/scenes.md); the built-in default scene if none")
-      ->check(CLI::ExistingFile);
-  run->add_option("--method,-m", args->method, "Contact response: baseline (v = v + v_c) or proposed (v = v_t + v_c)")
-      ->check(CLI::IsMember({"baseline", "proposed"}));
-  run->add_option("--out,-o", args->out_dir, "Output directory (default: out/<scene name>)");
+  // What defines a run: a resumed run takes all of it from its directory.
+  std::vector<CLI::Option*> scene_options;
+  scene_options.push_back(
+      run->add_option("scene", args->scene_file, "Scene file (JSON, see docs/scenes.md); the built-in default scene if none")
+          ->check(CLI::ExistingFile));
+  scene_options.push_back(
+      run->add_option("--method,-m", args->method, "Contact response: baseline (v = v + v_c) or proposed (v = v_t + v_c)")
+          ->check(CLI::IsMember({"baseline", "proposed"})));
+  scene_options.push_back(run->add_option("--out,-o", args->out_dir, "Output directory (default: out/<scene name>)"));
   auto* frames = run->add_option("--frames", args->frames, "Frames to simulate (overrides the scene's duration)")
                      ->check(CLI::PositiveNumber);
-  run->add_option("--seconds", args->seconds, "Seconds to simulate (overrides the scene's duration)")
-      ->check(CLI::PositiveNumber)
-      ->excludes(frames);
-  run->add_option("--format", args->format, "Mesh format of the frames")->check(CLI::IsMember({"obj", "ply"}));
+  scene_options.push_back(frames);
+  scene_options.push_back(run->add_option("--seconds", args->seconds, "Seconds to simulate (overrides the scene's duration)")
+                              ->check(CLI::PositiveNumber)
+                              ->excludes(frames));
+  scene_options.push_back(
+      run->add_option("--format", args->format, "Mesh format of the frames")->check(CLI::IsMember({"obj", "ply"})));
   run->add_option("--threads,-j", args->threads, "Worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
-  run->add_option("--set", args->overrides, "Override a scene field: KEY=VALUE, KEY a dotted path (cloth.resolution=64)")
-      ->type_name("KEY=VALUE");
+  scene_options.push_back(
+      run->add_option("--set", args->overrides, "Override a scene field: KEY=VALUE, KEY a dotted path (cloth.resolution=64)")
+          ->type_name("KEY=VALUE"));
   run->add_flag("--quiet,-q", args->quiet, "No progress bar and no summary");
-  run->add_flag("--force,-f", args->force, "Write into a non-empty output directory");
+  scene_options.push_back(run->add_flag("--force,-f", args->force, "Write into a non-empty output directory"));
+  run->add_option("--checkpoint-every", args->checkpoint_every,
+                  "Frames between checkpoints (DIR/checkpoint.bin, for --resume); 0: only when interrupted")
+      ->check(CLI::NonNegativeNumber);
+  auto* resume = run->add_option("--resume", args->resume_dir,
+                                 "Continue the interrupted run in DIR from its last checkpoint (same scene, same result)")
+                     ->type_name("DIR")
+                     ->check(CLI::ExistingDirectory);
+  for (CLI::Option* option : scene_options) resume->excludes(option);
 
   run->final_callback([args, &exit_code] { exit_code = run_command(*args); });
 }

@@ -5,6 +5,7 @@
 #include <drape/sdf.hpp>
 
 #include <optional>
+#include <utility>
 #include <vector>
 
 namespace drape {
@@ -48,23 +49,32 @@ class MetricsRecorder {
   SubstepMetrics record(double t, const ClothState& state, std::size_t contacts);
   MetricsSummary summary() const;
 
+  /// Everything the recorder accumulated since start(): a checkpoint saves it, so that a resumed
+  /// run ends with the same summary, bit for bit, as one that never stopped.
+  struct Progress {
+    std::vector<Vec3> previous_x;
+    std::vector<float> previous_phi;
+    // normal_std: per-vertex running mean / M2 (Welford) of phi over the window, and whether the
+    // vertex stayed in contact at every substep of it.
+    std::vector<double> phi_mean, phi_m2;
+    std::vector<char> always_in_contact;
+    std::size_t window_samples = 0;
+    double jitter_sum_sq = 0, normal_speed_sum_sq = 0;
+    std::size_t jitter_count = 0;
+    float max_penetration = 0, max_strain = 0;
+    Vec3 centroid0 = Vec3::Zero();
+    std::vector<double> slide_t, slide_s;
+  };
+  const Progress& progress() const { return acc_; }
+  /// Continues from a saved progress (of a recorder of the same topology and config).
+  void restore(Progress progress) { acc_ = std::move(progress); }
+
  private:
   const ClothTopology& topology_;
   const std::vector<Solid>& solids_;
   Vec3 gravity_;
   MetricsConfig config_;
-  std::vector<Vec3> previous_x_;
-  std::vector<float> previous_phi_;
-  // normal_std: per-vertex running mean / M2 (Welford) of phi over the window, and whether the
-  // vertex stayed in contact at every substep of it.
-  std::vector<double> phi_mean_, phi_m2_;
-  std::vector<char> always_in_contact_;
-  std::size_t window_samples_ = 0;
-  double jitter_sum_sq_ = 0, normal_speed_sum_sq_ = 0;
-  std::size_t jitter_count_ = 0;
-  float max_penetration_ = 0, max_strain_ = 0;
-  Vec3 centroid0_ = Vec3::Zero();
-  std::vector<double> slide_t_, slide_s_;
+  Progress acc_;
 };
 
 }  // namespace drape

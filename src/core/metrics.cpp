@@ -11,21 +11,21 @@ MetricsRecorder::MetricsRecorder(const ClothTopology& topology, const std::vecto
 
 void MetricsRecorder::start(const ClothState& state) {
   const std::size_t n = state.size();
-  previous_x_ = state.x;
-  previous_phi_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) previous_phi_[i] = sample_solids(solids_, state.x[i]).phi;
-  phi_mean_.assign(n, 0.0);
-  phi_m2_.assign(n, 0.0);
-  always_in_contact_.assign(n, 1);
-  window_samples_ = 0;
-  jitter_sum_sq_ = normal_speed_sum_sq_ = 0.0;
-  jitter_count_ = 0;
-  max_penetration_ = max_strain_ = 0.0f;
-  centroid0_ = Vec3::Zero();
-  for (const Vec3& x : state.x) centroid0_ += x;
-  if (n > 0) centroid0_ /= static_cast<float>(n);
-  slide_t_.clear();
-  slide_s_.clear();
+  acc_.previous_x = state.x;
+  acc_.previous_phi.resize(n);
+  for (std::size_t i = 0; i < n; ++i) acc_.previous_phi[i] = sample_solids(solids_, state.x[i]).phi;
+  acc_.phi_mean.assign(n, 0.0);
+  acc_.phi_m2.assign(n, 0.0);
+  acc_.always_in_contact.assign(n, 1);
+  acc_.window_samples = 0;
+  acc_.jitter_sum_sq = acc_.normal_speed_sum_sq = 0.0;
+  acc_.jitter_count = 0;
+  acc_.max_penetration = acc_.max_strain = 0.0f;
+  acc_.centroid0 = Vec3::Zero();
+  for (const Vec3& x : state.x) acc_.centroid0 += x;
+  if (n > 0) acc_.centroid0 /= static_cast<float>(n);
+  acc_.slide_t.clear();
+  acc_.slide_s.clear();
 }
 
 SubstepMetrics MetricsRecorder::record(double t, const ClothState& state, std::size_t contacts) {
@@ -40,86 +40,86 @@ SubstepMetrics MetricsRecorder::record(double t, const ClothState& state, std::s
 
   double displacement = 0.0;
   Vec3 centroid = Vec3::Zero();
-  if (in_window) ++window_samples_;
+  if (in_window) ++acc_.window_samples;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& x = state.x[i];
-    displacement += (x - previous_x_[i]).norm();
+    displacement += (x - acc_.previous_x[i]).norm();
     centroid += x;
     const SdfSample sdf = sample_solids(solids_, x);
     row.penetration = std::max(row.penetration, -sdf.phi);
     if (in_window) {
       const bool in_contact = sdf.phi < band;
-      if (in_contact && previous_phi_[i] < band) {
-        const double dphi = static_cast<double>(sdf.phi) - previous_phi_[i];
-        jitter_sum_sq_ += dphi * dphi;
+      if (in_contact && acc_.previous_phi[i] < band) {
+        const double dphi = static_cast<double>(sdf.phi) - acc_.previous_phi[i];
+        acc_.jitter_sum_sq += dphi * dphi;
         const double vn = sdf.grad.dot(state.v[i]);
-        normal_speed_sum_sq_ += vn * vn;
-        ++jitter_count_;
+        acc_.normal_speed_sum_sq += vn * vn;
+        ++acc_.jitter_count;
       }
-      if (!in_contact) always_in_contact_[i] = 0;
+      if (!in_contact) acc_.always_in_contact[i] = 0;
       // Welford's update of the mean and second moment of phi over the window.
-      const double delta = sdf.phi - phi_mean_[i];
-      phi_mean_[i] += delta / static_cast<double>(window_samples_);
-      phi_m2_[i] += delta * (sdf.phi - phi_mean_[i]);
+      const double delta = sdf.phi - acc_.phi_mean[i];
+      acc_.phi_mean[i] += delta / static_cast<double>(acc_.window_samples);
+      acc_.phi_m2[i] += delta * (sdf.phi - acc_.phi_mean[i]);
     }
-    previous_phi_[i] = sdf.phi;
-    previous_x_[i] = x;
+    acc_.previous_phi[i] = sdf.phi;
+    acc_.previous_x[i] = x;
   }
   row.penetration = std::max(row.penetration, 0.0f);
   row.mean_displacement = n > 0 ? static_cast<float>(displacement / static_cast<double>(n)) : 0.0f;
-  if (after_landing) max_penetration_ = std::max(max_penetration_, row.penetration);
+  if (after_landing) acc_.max_penetration = std::max(acc_.max_penetration, row.penetration);
 
   if (in_window) {
     for (const DistanceConstraint& c : topology_.stretch.constraints) {
       if (c.rest <= 0.0f) continue;
       const float strain = std::abs((state.x[c.a] - state.x[c.b]).norm() / c.rest - 1.0f);
-      max_strain_ = std::max(max_strain_, strain);
+      acc_.max_strain = std::max(acc_.max_strain, strain);
     }
   }
   if (config_.slide_direction && t >= config_.slide_begin && t <= config_.slide_end && n > 0) {
     centroid /= static_cast<float>(n);
-    slide_t_.push_back(t);
-    slide_s_.push_back((centroid - centroid0_).dot(*config_.slide_direction));
+    acc_.slide_t.push_back(t);
+    acc_.slide_s.push_back((centroid - acc_.centroid0).dot(*config_.slide_direction));
   }
   return row;
 }
 
 MetricsSummary MetricsRecorder::summary() const {
   MetricsSummary m;
-  m.max_penetration = max_penetration_;
-  m.max_strain = max_strain_;
-  m.jitter_samples = jitter_count_;
-  if (jitter_count_ > 0) {
-    m.jitter_rms = static_cast<float>(std::sqrt(jitter_sum_sq_ / static_cast<double>(jitter_count_)));
-    m.normal_speed_rms = static_cast<float>(std::sqrt(normal_speed_sum_sq_ / static_cast<double>(jitter_count_)));
+  m.max_penetration = acc_.max_penetration;
+  m.max_strain = acc_.max_strain;
+  m.jitter_samples = acc_.jitter_count;
+  if (acc_.jitter_count > 0) {
+    m.jitter_rms = static_cast<float>(std::sqrt(acc_.jitter_sum_sq / static_cast<double>(acc_.jitter_count)));
+    m.normal_speed_rms = static_cast<float>(std::sqrt(acc_.normal_speed_sum_sq / static_cast<double>(acc_.jitter_count)));
   }
-  if (window_samples_ > 1) {
+  if (acc_.window_samples > 1) {
     double sum_std = 0.0;
-    for (std::size_t i = 0; i < always_in_contact_.size(); ++i) {
-      if (!always_in_contact_[i]) continue;
-      sum_std += std::sqrt(phi_m2_[i] / static_cast<double>(window_samples_));
+    for (std::size_t i = 0; i < acc_.always_in_contact.size(); ++i) {
+      if (!acc_.always_in_contact[i]) continue;
+      sum_std += std::sqrt(acc_.phi_m2[i] / static_cast<double>(acc_.window_samples));
       ++m.steady_contact_vertices;
     }
     if (m.steady_contact_vertices > 0)
       m.normal_std = static_cast<float>(sum_std / static_cast<double>(m.steady_contact_vertices));
   }
-  if (config_.slide_direction && slide_t_.size() >= 3) {
+  if (config_.slide_direction && acc_.slide_t.size() >= 3) {
     // Least squares s(t) = a + b t + c t^2 / 2, with t centred for conditioning.
-    const double tm = 0.5 * (slide_t_.front() + slide_t_.back());
+    const double tm = 0.5 * (acc_.slide_t.front() + acc_.slide_t.back());
     Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
     Eigen::Vector3d atb = Eigen::Vector3d::Zero();
-    for (std::size_t k = 0; k < slide_t_.size(); ++k) {
-      const double tau = slide_t_[k] - tm;
+    for (std::size_t k = 0; k < acc_.slide_t.size(); ++k) {
+      const double tau = acc_.slide_t[k] - tm;
       const Eigen::Vector3d row(1.0, tau, 0.5 * tau * tau);
       ata += row * row.transpose();
-      atb += row * slide_s_[k];
+      atb += row * acc_.slide_s[k];
     }
     const double accel = ata.ldlt().solve(atb)[2];
     m.slide_accel = static_cast<float>(accel);
     // Expected: g (sin theta - mu cos theta) = g.d - mu |g.n| with n the solid's normal under the sheet.
     if (config_.slide_solid < solids_.size()) {
       const Solid& solid = solids_[config_.slide_solid];
-      const Vec3 n = solid.shape.sample(centroid0_).grad;
+      const Vec3 n = solid.shape.sample(acc_.centroid0).grad;
       const double expected = gravity_.dot(*config_.slide_direction) - solid.friction * std::abs(gravity_.dot(n));
       if (expected > 0.0) {
         m.slide_accel_expected = static_cast<float>(expected);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <optional>
 #include <sstream>
 
@@ -45,22 +46,13 @@ nlohmann::json metrics_json(const MetricsSummary& m, double ms_per_frame) {
           {"steady_contact_vertices", m.steady_contact_vertices}};
 }
 
-std::string metrics_csv(const std::vector<SubstepMetrics>& rows) {
-  std::string out = "t,mean_displacement,centre_y,contacts,penetration\n";
-  char line[160];
-  for (const SubstepMetrics& r : rows) {
-    std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%zu,%.9g\n", r.t, r.mean_displacement, r.centre_y, r.contacts,
-                  r.penetration);
-    out += line;
-  }
-  return out;
-}
+constexpr std::string_view kCsvHeader = "t,mean_displacement,centre_y,contacts,penetration\n";
 
-/// Index of the first non-finite position or velocity, if any.
-std::optional<std::size_t> first_non_finite(const ClothState& s) {
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (!s.x[i].allFinite() || !s.v[i].allFinite()) return i;
-  return std::nullopt;
+void append_csv_row(std::string& out, const SubstepMetrics& r) {
+  char line[160];
+  std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%zu,%.9g\n", r.t, r.mean_displacement, r.centre_y, r.contacts,
+                r.penetration);
+  out += line;
 }
 
 std::string frame_name(int frame, MeshFormat format) {
@@ -77,7 +69,10 @@ void prepare_output_dir(const fs::path& dir, bool force) {
     if (!fs::is_directory(dir, ec)) throw RunError(dir.string() + ": exists and is not a directory");
     if (!force && !fs::is_empty(dir, ec))
       throw RunError(dir.string() + ": output directory is not empty (use --force to overwrite)");
-    if (force) fs::remove_all(dir / "frames", ec);
+    if (force) {
+      fs::remove_all(dir / "frames", ec);
+      fs::remove(dir / "checkpoint.bin", ec);  // an earlier run's state is not this one's
+    }
   }
   fs::create_directories(dir / "frames", ec);
   if (ec) throw RunError(dir.string() + ": cannot create the output directory: " + ec.message());
@@ -91,7 +86,128 @@ void prepare_output_dir(const fs::path& dir, bool force) {
   }
 }
 
-RunResult run_scene(const Scene& scene, const RunOptions& options) {
+void StateGuard::check(const ClothState& s, int frame, float dt, const std::string& source) {
+  auto fail = [&](std::size_t vertex, const std::string& what, const std::string& hint) {
+    std::ostringstream msg;
+    msg << source << ": " << what << " at frame " << frame << " (t = " << frame * static_cast<double>(dt)
+        << " s), vertex " << vertex << "; " << hint;
+    throw RunError(msg.str());
+  };
+  std::size_t fastest = 0;
+  float top_speed = 0.0f;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (!s.x[i].allFinite() || !s.v[i].allFinite())
+      fail(i, "the simulation became non-finite", "try more substeps or a larger compliance");
+    const float speed = s.v[i].norm();
+    if (speed > top_speed) {
+      top_speed = speed;
+      fastest = i;
+    }
+  }
+  if (top_speed > guards_.max_speed) {
+    std::ostringstream what;
+    what << "a vertex moves at " << top_speed << " m/s, faster than guards.max_speed (" << guards_.max_speed << " m/s),";
+    fail(fastest, what.str(), "try more substeps or a smaller time step (or raise guards.max_speed)");
+  }
+  float strain = 0.0f;
+  std::size_t strained = 0;
+  for (const DistanceConstraint& c : topology_.stretch.constraints) {
+    if (c.rest <= 0.0f) continue;
+    const float e = std::abs((s.x[c.a] - s.x[c.b]).norm() / c.rest - 1.0f);
+    if (e > strain) {
+      strain = e;
+      strained = c.a;
+    }
+  }
+  strain_growth = strain > guards_.max_strain && strain > last_strain ? strain_growth + 1 : 0;
+  last_strain = strain;
+  if (strain_growth >= kStrainGrowthFrames) {
+    std::ostringstream what;
+    what << "the stretch error keeps growing (strain " << strain << ", above guards.max_strain " << guards_.max_strain
+         << ", grew " << strain_growth << " frames in a row)";
+    fail(strained, what.str(), "try more iterations or substeps (or raise guards.max_strain)");
+  }
+}
+
+namespace {
+
+/// The files of a run directory as the run loop writes them; does nothing without a directory.
+class RunDirectory {
+ public:
+  RunDirectory(const Scene& scene, const fs::path& dir, const Checkpoint* resume)
+      : dir_(dir), format_(scene.output.format == "ply" ? MeshFormat::Ply : MeshFormat::Obj), every_(scene.output.every) {
+    if (dir_.empty()) return;
+    const fs::path csv = dir_ / "metrics.csv";
+    if (resume) {
+      // The rows after the checkpoint are simulated again: cut them off first.
+      std::error_code ec;
+      const std::uintmax_t size = fs::file_size(csv, ec);
+      if (ec || size < resume->csv_bytes)
+        throw RunError(csv.string() + ": missing or shorter than at the checkpoint (frame " +
+                       std::to_string(resume->frame) + "); cannot resume");
+      fs::resize_file(csv, resume->csv_bytes);
+      csv_bytes_ = resume->csv_bytes;
+    } else {
+      write_file_atomic(dir_ / "scene.json", scene_json(scene));
+      write_file_atomic(csv, kCsvHeader);
+      csv_bytes_ = kCsvHeader.size();
+    }
+    csv_.reset(std::fopen(csv.c_str(), "ab"));
+    if (!csv_) throw RunError("cannot append to " + csv.string());
+  }
+
+  /// The text of DIR/scene.json, whose hash a checkpoint keeps.
+  static std::string scene_json(const Scene& scene) { return scene.document.dump(2) + "\n"; }
+
+  void frame(int frame, const ClothState& state, const ClothTopology& topology) const {
+    if (!dir_.empty() && frame % every_ == 0)
+      write_mesh(dir_ / "frames" / frame_name(frame, format_), format_, state.x, topology.triangles);
+  }
+
+  /// One frame's rows in one write, flushed: the file grows by whole frames.
+  void rows(const std::vector<SubstepMetrics>& rows) {
+    if (dir_.empty()) return;
+    std::string text;
+    for (const SubstepMetrics& r : rows) append_csv_row(text, r);
+    if (std::fwrite(text.data(), 1, text.size(), csv_.get()) != text.size() || std::fflush(csv_.get()) != 0)
+      throw RunError("cannot write " + (dir_ / "metrics.csv").string());
+    csv_bytes_ += text.size();
+  }
+  std::uint64_t csv_bytes() const { return csv_bytes_; }
+
+  void checkpoint(const Checkpoint& c) const {
+    if (!dir_.empty()) write_checkpoint(dir_ / "checkpoint.bin", c);
+  }
+
+  void finish(const nlohmann::json& summary, bool complete) const {
+    if (dir_.empty()) return;
+    write_file_atomic(dir_ / "summary.json", summary.dump(2) + "\n");
+    std::error_code ignored;  // a finished run has nothing left to resume
+    if (complete) fs::remove(dir_ / "checkpoint.bin", ignored);
+  }
+
+ private:
+  struct FileCloser {
+    void operator()(std::FILE* f) const { std::fclose(f); }
+  };
+  fs::path dir_;
+  MeshFormat format_;
+  int every_;
+  std::unique_ptr<std::FILE, FileCloser> csv_;
+  std::uint64_t csv_bytes_ = 0;
+};
+
+void add(SearchStats& total, const SearchStats& s) {
+  total.elements += s.elements;
+  total.culled += s.culled;
+  total.searched += s.searched;
+  total.in_contact += s.in_contact;
+  total.descent_iterations += s.descent_iterations;
+}
+
+}  // namespace
+
+RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpoint* resume) {
   const auto run_start = Clock::now();
   std::optional<tbb::global_control> thread_limit;
   if (options.threads > 0)
@@ -103,26 +219,57 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
   Stepper stepper(topology, scene.solids, scene.step);
   MetricsRecorder recorder(topology, stepper.solids(), scene.step.gravity, scene.metrics);
   recorder.start(state);
-
-  const bool writing = !options.out_dir.empty();
-  const MeshFormat format = scene.output.format == "ply" ? MeshFormat::Ply : MeshFormat::Obj;
-  const fs::path frames_dir = options.out_dir / "frames";
-  auto write_frame = [&](int frame) {
-    if (writing && frame % scene.output.every == 0)
-      write_mesh(frames_dir / frame_name(frame, format), format, state.x, topology.triangles);
-  };
-  if (writing) write_file_atomic(options.out_dir / "scene.json", scene.document.dump(2) + "\n");
-  write_frame(0);
+  StateGuard guard(topology, scene.guards);
 
   RunResult result;
   result.threads = static_cast<int>(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
-  result.substeps.reserve(static_cast<std::size_t>(scene.frames) * static_cast<std::size_t>(scene.step.substeps));
+  if (resume) {
+    state.x = resume->x;
+    state.v = resume->v;
+    recorder.restore(resume->metrics);
+    guard.last_strain = resume->last_strain;
+    guard.strain_growth = resume->strain_growth;
+    result.frames = resume->frame;
+    result.predict_s = resume->predict_s;
+    result.constraints_s = resume->constraints_s;
+    result.search_s = resume->search_s;
+    result.response_s = resume->response_s;
+    result.search = resume->search;
+  }
+  RunDirectory out(scene, options.out_dir, resume);
+  if (!resume) out.frame(0, state, topology);
+  const std::uint64_t scene_hash =
+      resume ? resume->scene_hash : options.out_dir.empty() ? 0 : content_hash(RunDirectory::scene_json(scene));
+
+  auto checkpoint = [&] {
+    Checkpoint c;
+    c.frame = result.frames;
+    c.x = state.x;
+    c.v = state.v;
+    c.metrics = recorder.progress();
+    c.last_strain = guard.last_strain;
+    c.strain_growth = guard.strain_growth;
+    c.csv_bytes = out.csv_bytes();
+    c.predict_s = result.predict_s;
+    c.constraints_s = result.constraints_s;
+    c.search_s = result.search_s;
+    c.response_s = result.response_s;
+    c.search = result.search;
+    c.scene_hash = scene_hash;
+    c.source = scene.source;
+    std::error_code ec;  // an empty base (the built-in scene) stays empty: the working directory
+    c.base_dir = scene.base_dir.empty() ? std::string() : fs::absolute(scene.base_dir, ec).string();
+    out.checkpoint(c);
+  };
+
   std::vector<double> frame_ms;
-  frame_ms.reserve(static_cast<std::size_t>(scene.frames));
+  std::vector<SubstepMetrics> rows;
+  rows.reserve(static_cast<std::size_t>(scene.step.substeps));
   const double h = scene.step.substep_dt();
-  std::size_t substep_index = 0;
-  for (int frame = 1; frame <= scene.frames; ++frame) {
+  auto substep_index = static_cast<std::size_t>(result.frames) * static_cast<std::size_t>(scene.step.substeps);
+  for (int frame = result.frames + 1; frame <= scene.frames; ++frame) {
     double frame_s = 0.0;
+    rows.clear();
     for (int k = 0; k < scene.step.substeps; ++k) {
       const auto t0 = Clock::now();
       stepper.substep(state);
@@ -132,24 +279,22 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
       result.constraints_s += st.constraints_s;
       result.search_s += st.search_s;
       result.response_s += st.response_s;
-      result.search.elements += st.search.elements;
-      result.search.culled += st.search.culled;
-      result.search.searched += st.search.searched;
-      result.search.in_contact += st.search.in_contact;
-      result.search.descent_iterations += st.search.descent_iterations;
+      add(result.search, st.search);
       ++substep_index;
-      result.substeps.push_back(recorder.record(static_cast<double>(substep_index) * h, state, st.corrected_vertices));
+      rows.push_back(recorder.record(static_cast<double>(substep_index) * h, state, st.corrected_vertices));
     }
     frame_ms.push_back(1e3 * frame_s);
-    if (const auto bad = first_non_finite(state)) {
-      std::ostringstream msg;
-      msg << scene.source << ": the simulation became non-finite at frame " << frame << " (t = " << frame * static_cast<double>(scene.step.dt)
-          << " s), vertex " << *bad << "; try more substeps or a larger compliance";
-      throw RunError(msg.str());
-    }
-    write_frame(frame);
+    // Checked before anything of this frame is written, so no output ever holds a NaN.
+    guard.check(state, frame, scene.step.dt, scene.source);
+    out.frame(frame, state, topology);
+    out.rows(rows);
+    if (options.keep_substeps) result.substeps.insert(result.substeps.end(), rows.begin(), rows.end());
     result.frames = frame;
     if (options.on_frame) options.on_frame(frame, scene.frames);
+    result.interrupted = options.stop && options.stop->load() && frame < scene.frames;
+    const bool due = options.checkpoint_every > 0 && frame % options.checkpoint_every == 0 && frame < scene.frames;
+    if (result.interrupted || due) checkpoint();
+    if (result.interrupted) break;
   }
 
   result.metrics = recorder.summary();
@@ -172,6 +317,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
       {"iterations", scene.step.iterations},
       {"threads", result.threads},
       {"frames", result.frames},
+      {"interrupted", result.interrupted},
       {"simulated_s", result.frames * static_cast<double>(scene.step.dt)},
       {"metrics", metrics_json(result.metrics, result.ms_per_frame)},
       {"metrics_config",
@@ -194,10 +340,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
                                 : 0.0}}}};
   result.wall_s = std::chrono::duration<double>(Clock::now() - run_start).count();
   result.summary["wall_time_s"] = result.wall_s;
-  if (writing) {
-    write_file_atomic(options.out_dir / "metrics.csv", metrics_csv(result.substeps));
-    write_file_atomic(options.out_dir / "summary.json", result.summary.dump(2) + "\n");
-  }
+  out.finish(result.summary, !result.interrupted);
   return result;
 }
 

@@ -1,19 +1,27 @@
 #pragma once
 // Running a scene: the stepper, the metrics recorder and the run directory
 //   DIR/frames/00000.obj ...   one mesh per written frame (frame 0 is the initial state)
-//   DIR/metrics.csv            one row per substep
-//   DIR/summary.json           settings, every METRICS.md metric, timings
+//   DIR/metrics.csv            one row per substep, appended frame by frame
+//   DIR/summary.json           settings, every METRICS.md metric, timings; "interrupted"
 //   DIR/scene.json             the scene as run (after --set overrides)
+//   DIR/checkpoint.bin         the state at the last checkpoint, while the run is unfinished
+// Every file but metrics.csv is written atomically (a temporary file, then a rename); metrics.csv
+// grows by whole frames and a resumed run cuts it back to its checkpoint first.
 #include <drape/io/scene.hpp>
 #include <drape/metrics.hpp>
 
+#include <atomic>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <stdexcept>
+#include <string>
+#include <string_view>
 
 namespace drape::io {
 
-/// A run that cannot start (output directory) or that went wrong (non-finite state).
+/// A run that cannot start (output directory, checkpoint) or that went wrong (non-finite state,
+/// a guard of the scene tripped).
 class RunError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -23,27 +31,82 @@ struct RunOptions {
   std::filesystem::path out_dir;  ///< empty: write nothing (tests, benchmarks)
   bool force = false;             ///< allow a non-empty out_dir (its drape outputs are replaced)
   int threads = 0;                ///< 0: all cores
+  int checkpoint_every = 10;      ///< frames between checkpoints; 0: only when stopped
+  bool keep_substeps = true;      ///< keep every metrics row in RunResult::substeps (memory grows with the run)
+  /// When it becomes true (a signal handler may set it), the run finishes the frame it is in,
+  /// writes a checkpoint and summary.json with "interrupted": true, and returns.
+  const std::atomic<bool>* stop = nullptr;
   /// Called after every frame with (frames done, frames in all); not timed.
   std::function<void(int, int)> on_frame;
 };
 
 struct RunResult {
   MetricsSummary metrics;
-  double ms_per_frame = 0;  ///< median frame wall time, metrics excluded (METRICS.md)
-  double wall_s = 0;        ///< whole run, writing included
-  int frames = 0;
+  double ms_per_frame = 0;  ///< median frame wall time of this invocation, metrics excluded (METRICS.md)
+  double wall_s = 0;        ///< this invocation, writing included
+  int frames = 0;           ///< frames done, counting those before a resume
   int threads = 0;
+  bool interrupted = false; ///< stopped by RunOptions::stop before the last frame
   double predict_s = 0, constraints_s = 0, search_s = 0, response_s = 0;  ///< summed over the run
   SearchStats search;                   ///< summed over the run
-  std::vector<SubstepMetrics> substeps; ///< the rows of metrics.csv
+  std::vector<SubstepMetrics> substeps; ///< this invocation's rows of metrics.csv, if kept
   nlohmann::json summary;               ///< the content of summary.json
 };
+
+/// The state of an unfinished run after a whole frame: what DIR/checkpoint.bin holds.
+struct Checkpoint {
+  int frame = 0;  ///< frames done
+  std::vector<Vec3> x, v;
+  MetricsRecorder::Progress metrics;
+  float last_strain = 0.0f;  ///< the strain guard's history (StateGuard)
+  int strain_growth = 0;
+  std::uint64_t csv_bytes = 0;  ///< length of metrics.csv after this frame
+  double predict_s = 0, constraints_s = 0, search_s = 0, response_s = 0;
+  SearchStats search;
+  std::uint64_t scene_hash = 0;  ///< of DIR/scene.json, so an edited scene is not resumed
+  std::string source;            ///< Scene::source and base_dir, to read scene.json as the original
+  std::string base_dir;
+};
+
+/// Writes a checkpoint atomically: a versioned binary file in the host's byte order (a checkpoint
+/// resumes on the machine that wrote it, or one like it).
+void write_checkpoint(const std::filesystem::path& file, const Checkpoint& checkpoint);
+/// Reads a checkpoint; throws RunError when it is missing, of another version, truncated or corrupt.
+Checkpoint read_checkpoint(const std::filesystem::path& file);
+/// FNV-1a of a text (the scene.json a checkpoint belongs to).
+std::uint64_t content_hash(std::string_view text);
 
 /// Refuses an output directory that exists, is not empty and force is off, or that cannot be created.
 void prepare_output_dir(const std::filesystem::path& dir, bool force);
 
-/// Runs the scene for scene.frames frames. Throws RunError when the state stops being finite
-/// (naming the frame and vertex); the files written up to then stay.
-RunResult run_scene(const Scene& scene, const RunOptions& options);
+/// Runs the scene for scene.frames frames, or from `resume` on (its frames already done). Throws
+/// RunError when the state stops being finite or trips a guard (naming the frame and vertex); the
+/// files written up to then stay, and none holds a NaN.
+RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpoint* resume = nullptr);
+
+/// What `drape run --resume DIR` continues: the scene of DIR/scene.json and DIR/checkpoint.bin.
+struct ResumePoint {
+  Scene scene;
+  Checkpoint checkpoint;
+};
+/// Reads and checks a run directory to resume; throws RunError (or SceneError) saying what is wrong.
+ResumePoint prepare_resume(const std::filesystem::path& dir);
+
+/// Checks a state after each frame against the scene's guards. Cheap (one pass over vertices and
+/// edges), so it runs every frame, outside the stepper.
+class StateGuard {
+ public:
+  StateGuard(const ClothTopology& topology, const Guards& guards) : topology_(topology), guards_(guards) {}
+  /// Throws RunError "SOURCE: ... at frame F (t = T s), vertex I ..." when a vertex is not finite,
+  /// moves faster than guards.max_speed, or the largest edge strain is above guards.max_strain and
+  /// has grown for kStrainGrowthFrames frames in a row.
+  void check(const ClothState& state, int frame, float dt, const std::string& source);
+  float last_strain = 0.0f;  ///< largest strain at the last check
+  int strain_growth = 0;     ///< frames in a row it grew while above the limit
+
+ private:
+  const ClothTopology& topology_;
+  Guards guards_;
+};
 
 }  // namespace drape::io
