@@ -1,11 +1,9 @@
 // The drape command line end to end: run, outputs, refusals and exit codes.
+#include "drape_process.hpp"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
-
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -14,22 +12,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string output;  // stdout and stderr
-};
-
-Result drape(const std::string& args) {
-  const std::string cmd = std::string(DRAPE_BINARY) + " " + args + " 2>&1";
-  Result r{-1, ""};
-  if (FILE* p = popen(cmd.c_str(), "r")) {
-    std::array<char, 4096> buf{};
-    while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) r.output.append(buf.data(), n);
-    const int status = pclose(p);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-  return r;
-}
+using drape_test::Result;
+Result drape(const std::string& args) { return drape_test::run_drape(args); }
 
 class Cli : public ::testing::Test {
  protected:

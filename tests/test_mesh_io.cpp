@@ -1,11 +1,15 @@
 // Mesh files: reading OBJ (a real model and the ways a file can be wrong), writing OBJ and PLY,
 // and the atomic write that never leaves a half-written or temporary file behind.
+#include <drape/io/mesh_check.hpp>
 #include <drape/io/mesh_io.hpp>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <limits>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -186,6 +190,65 @@ TEST_F(MeshFiles, NonFiniteCoordinates) {
             (dir_ / "huge.obj").string() + ":3: vertex coordinate '1e39' is not a finite float");
   EXPECT_EQ(read_error(write("short.obj", "v 0 0 0\nv 1 0\r\nv 0 1 0\nf 1 2 3\n")),
             (dir_ / "short.obj").string() + ":2: a vertex needs three coordinates");
+}
+
+TEST_F(MeshFiles, FacesWithTooFewOrTooManyCorners) {
+  EXPECT_EQ(read_error(write("two.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\nf 1 2 3\n")),
+            (dir_ / "two.obj").string() + ":4: a face needs at least three vertices, got 2");
+  std::string ring;  // 256 corners: tinyobjloader would store the count in a byte, as 0
+  char line[64];
+  for (int k = 0; k < 256; ++k) {
+    std::snprintf(line, sizeof line, "v %.6f 0 %.6f\n", std::cos(k * 0.0245), std::sin(k * 0.0245));
+    ring += line;
+  }
+  ring += 'f';
+  for (int k = 1; k <= 256; ++k) {
+    std::snprintf(line, sizeof line, " %d", k);
+    ring += line;
+  }
+  EXPECT_EQ(read_error(write("ring.obj", ring + "\n")),
+            (dir_ / "ring.obj").string() + ":257: a face has 256 vertices; at most 255 are supported");
+}
+
+TEST(CheckMesh, WeldsDropsAndSaysSo) {
+  drape::ClothMesh mesh;
+  mesh.positions = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 0, 1), Vec3(0, 0, 1), Vec3(1, 0, 1), Vec3(-0.0f, 0, 0)};
+  mesh.triangles = {{0, 1, 2}, {5, 4, 3}, {0, 1, 1}, {2, 1, 0}, {0, 1, 4}};
+  std::vector<std::string> warnings;
+  const drape::ClothMesh clean = drape::io::check_mesh(mesh, "m.obj", &warnings);
+  // Vertices 4 and 5 merge into 2 and 0 (-0 is 0), and the repeats of triangle 1 go.
+  EXPECT_EQ(clean.positions.size(), 4u);
+  EXPECT_EQ(clean.triangles, (std::vector<Triangle>{{0, 1, 2}, {0, 2, 3}}));
+  EXPECT_EQ(warnings, (std::vector<std::string>{
+                          "m.obj: welded 2 duplicate vertices (the mesh now has 4; vertex indices after the first "
+                          "duplicate shift down)",
+                          "m.obj: dropped 1 zero-area triangles (the first is triangle 3)",
+                          "m.obj: dropped 2 repeated triangles (the first is triangle 4)"}));
+  // A clean mesh comes back as it was, without a word.
+  warnings.clear();
+  EXPECT_EQ(drape::io::check_mesh(clean, "m.obj", &warnings).triangles, clean.triangles);
+  EXPECT_TRUE(warnings.empty());
+}
+
+TEST(CheckMesh, RefusesWhatCannotBeRepaired) {
+  auto error = [](drape::ClothMesh mesh) {
+    try {
+      drape::io::check_mesh(std::move(mesh), "m.obj");
+    } catch (const MeshError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  drape::ClothMesh mesh;
+  mesh.positions = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)};
+  EXPECT_EQ(error(mesh), "m.obj: no faces");
+  mesh.triangles = {{0, 1, 3}};
+  EXPECT_EQ(error(mesh), "m.obj: triangle 1: vertex index 4 is out of range (the mesh has 3 vertices)");
+  mesh.triangles = {{0, 1, 2}};
+  mesh.positions[1].x() = std::numeric_limits<float>::infinity();
+  EXPECT_EQ(error(mesh), "m.obj: vertex 2: coordinate inf is not finite");
+  mesh.positions[1].x() = 2e6f;
+  EXPECT_EQ(error(mesh), "m.obj: vertex 2: coordinate 2e+06 is beyond +-1e+06");
 }
 
 TEST_F(MeshFiles, AtomicWriteLeavesNoTemporaryFile) {

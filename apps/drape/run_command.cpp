@@ -6,11 +6,15 @@
 #include <drape/io/scene.hpp>
 
 #include <atomic>
+#include <charconv>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <string>
+#include <system_error>
+#include <type_traits>
 
 namespace drape::cli {
 namespace {
@@ -137,6 +141,23 @@ int run_command(const RunArgs& a) {
 
 }  // namespace
 
+/// A number of type T at least (or, if strict, above) `low`. CLI11's own PositiveNumber answers a
+/// typo with the whole range of a double; this says what is expected in one short line.
+template <class T>
+CLI::Validator number_from(T low, bool strict) {
+  const std::string bound = (strict ? "> " : ">= ") + std::to_string(low);
+  const std::string what = std::string(std::is_integral_v<T> ? "an integer " : "a number ") + bound;
+  return CLI::Validator(
+      [low, strict, what](std::string& text) {
+        T value{};
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+        const bool ok = ec == std::errc() && end == text.data() + text.size() && std::isfinite(static_cast<double>(value)) &&
+                        (strict ? value > low : value >= low);
+        return ok ? std::string() : "expected " + what + ", got '" + text + "'";
+      },
+      std::is_integral_v<T> ? "INT" : "NUMBER");
+}
+
 void add_run_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* run = app.add_subcommand("run", "Simulate a JSON scene and write meshes, metrics.csv and summary.json");
@@ -150,14 +171,14 @@ void add_run_command(CLI::App& app, int& exit_code) {
           ->check(CLI::IsMember({"baseline", "proposed"})));
   scene_options.push_back(run->add_option("--out,-o", args->out_dir, "Output directory (default: out/<scene name>)"));
   auto* frames = run->add_option("--frames", args->frames, "Frames to simulate (overrides the scene's duration)")
-                     ->check(CLI::PositiveNumber);
+                     ->check(number_from(1, false));
   scene_options.push_back(frames);
   scene_options.push_back(run->add_option("--seconds", args->seconds, "Seconds to simulate (overrides the scene's duration)")
-                              ->check(CLI::PositiveNumber)
+                              ->check(number_from(0.0, true))
                               ->excludes(frames));
   scene_options.push_back(
       run->add_option("--format", args->format, "Mesh format of the frames")->check(CLI::IsMember({"obj", "ply"})));
-  run->add_option("--threads,-j", args->threads, "Worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+  run->add_option("--threads,-j", args->threads, "Worker threads (0: all cores)")->check(number_from(0, false));
   scene_options.push_back(
       run->add_option("--set", args->overrides, "Override a scene field: KEY=VALUE, KEY a dotted path (cloth.resolution=64)")
           ->type_name("KEY=VALUE"));
@@ -165,7 +186,7 @@ void add_run_command(CLI::App& app, int& exit_code) {
   scene_options.push_back(run->add_flag("--force,-f", args->force, "Write into a non-empty output directory"));
   run->add_option("--checkpoint-every", args->checkpoint_every,
                   "Frames between checkpoints (DIR/checkpoint.bin, for --resume); 0: only when interrupted")
-      ->check(CLI::NonNegativeNumber);
+      ->check(number_from(0, false));
   auto* resume = run->add_option("--resume", args->resume_dir,
                                  "Continue the interrupted run in DIR from its last checkpoint (same scene, same result)")
                      ->type_name("DIR")
