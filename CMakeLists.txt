@@ -13,6 +13,7 @@ endif()
 option(DRAPE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DRAPE_BUILD_APPS "Build the drape command-line tool" ON)
 option(DRAPE_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
+option(DRAPE_BUILD_FUZZERS "Build the libFuzzer targets (clang, the fuzz preset)" OFF)
 
 # Every drape target gets the same warnings; -Werror stays off so new compilers do not break users.
 add_library(drape_warnings INTERFACE)
@@ -71,6 +72,10 @@ if(DRAPE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
   add_test(NAME example_minimal COMMAND drape_example_minimal)
+endif()
+
+if(DRAPE_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 if(DRAPE_BUILD_BENCHMARKS)

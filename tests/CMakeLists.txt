@@ -22,3 +22,8 @@ drape_test(test_scene test_scene.cpp)
 drape_test(test_mesh_io test_mesh_io.cpp)
 drape_test(test_cli test_cli.cpp)
 drape_test(test_robustness test_robustness.cpp)
+
+# The soak test runs for minutes: built with the tests, run by hand (see the README), not by ctest.
+add_executable(drape_soak soak.cpp)
+target_link_libraries(drape_soak PRIVATE drape_io drape_warnings)
+target_compile_definitions(drape_soak PRIVATE DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
