@@ -13,6 +13,7 @@ endif()
 option(DRAPE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DRAPE_BUILD_APPS "Build the drape command-line tool" ON)
 option(DRAPE_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
+option(DRAPE_BUILD_FUZZERS "Build the libFuzzer targets (clang, the fuzz preset)" OFF)
 
 # Every drape target gets the same warnings; -Werror stays off so new compilers do not break users.
 add_library(drape_warnings INTERFACE)
@@ -51,11 +52,13 @@ target_compile_features(drape_core PUBLIC cxx_std_20)
 add_library(drape_io
   src/io/scene.cpp
   src/io/mesh_io.cpp
+  src/io/mesh_check.cpp
   src/io/solid_mesh.cpp
   src/io/level_set.cpp
   src/io/run.cpp
   src/io/run_dir.cpp
-  src/io/ply_reader.cpp)
+  src/io/ply_reader.cpp
+  src/io/checkpoint.cpp)
 add_library(drape::io ALIAS drape_io)
 set_target_properties(drape_io PROPERTIES EXPORT_NAME io OUTPUT_NAME drape_io)
 target_link_libraries(drape_io PUBLIC drape_core nlohmann_json::nlohmann_json
@@ -122,6 +125,10 @@ if(DRAPE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
   add_test(NAME example_minimal COMMAND drape_example_minimal)
+endif()
+
+if(DRAPE_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 if(DRAPE_BUILD_BENCHMARKS)

@@ -26,3 +26,9 @@ drape_test(test_report test_report.cpp)
 target_link_libraries(test_report PRIVATE drape_render)
 drape_test(test_level_set test_level_set.cpp)
 drape_test(test_moving test_moving.cpp)
+drape_test(test_robustness test_robustness.cpp)
+
+# The soak test runs for minutes: built with the tests, run by hand (see the README), not by ctest.
+add_executable(drape_soak soak.cpp)
+target_link_libraries(drape_soak PRIVATE drape_io drape_warnings)
+target_compile_definitions(drape_soak PRIVATE DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -7,10 +7,16 @@
 #include <drape/render/offscreen.hpp>
 #include <drape/report/render_run.hpp>
 
+#include <atomic>
+#include <charconv>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <string>
+#include <system_error>
+#include <type_traits>
 
 namespace drape::cli {
 namespace {
@@ -21,9 +27,30 @@ struct RunArgs {
   std::optional<int> frames;
   std::optional<double> seconds;
   int threads = 0;
+  int checkpoint_every = 10;
+  std::string resume_dir;
   std::vector<std::string> overrides;
   bool quiet = false, force = false, render = false;
 };
+
+// SIGINT / SIGTERM ask the run to stop after the frame it is in (RunOptions::stop); the handler
+// is reset to the default at once, so a second Ctrl-C ends drape without waiting.
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler stores to it");
+std::atomic<bool> stop_requested{false};
+volatile std::sig_atomic_t stop_signal = 0;
+
+extern "C" void request_stop(int signal) {
+  stop_signal = signal;
+  stop_requested.store(true);
+}
+
+void install_stop_handlers() {
+  struct sigaction action {};
+  action.sa_handler = request_stop;
+  action.sa_flags = SA_RESETHAND;
+  sigemptyset(&action.sa_mask);
+  for (const int signal : {SIGINT, SIGTERM}) sigaction(signal, &action, nullptr);
+}
 
 /// Command-line choices become part of the scene document, so scene.json records what was run
 /// and the scene validation checks them like any other field.
@@ -70,22 +97,35 @@ void print_summary(const drape::io::Scene& scene, const drape::io::RunResult& r,
 int run_command(const RunArgs& a) {
   drape::io::Scene scene;
   std::string out_dir;
+  std::optional<drape::io::Checkpoint> resume;
   try {
-    scene = load(a);
-    out_dir = a.out_dir.empty() ? "out/" + scene.name : a.out_dir;
-    drape::io::prepare_output_dir(out_dir, a.force);
+    if (a.resume_dir.empty()) {
+      scene = load(a);
+      out_dir = a.out_dir.empty() ? "out/" + scene.name : a.out_dir;
+      drape::io::prepare_output_dir(out_dir, a.force);
+    } else {
+      drape::io::ResumePoint point = drape::io::prepare_resume(a.resume_dir);
+      scene = std::move(point.scene);
+      resume = std::move(point.checkpoint);
+      out_dir = a.resume_dir;
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "drape run: %s\n", e.what());
     return kExitBadInput;
   }
   if (!a.quiet)
     for (const std::string& note : scene.notes) std::printf("%s\n", note.c_str());
+  for (const std::string& warning : scene.warnings) std::fprintf(stderr, "drape run: warning: %s\n", warning.c_str());
   drape::cli::ProgressBar progress(stderr, !a.quiet);
   drape::io::RunOptions options;
   options.out_dir = out_dir;
   options.force = a.force;
   options.threads = a.threads;
+  options.checkpoint_every = a.checkpoint_every;
+  options.keep_substeps = false;  // the rows go to metrics.csv: memory stays flat however long the run
+  options.stop = &stop_requested;
   options.on_frame = [&](int done, int total) { progress.update(done, total); };
+  install_stop_handlers();
   try {
     // --render: each frame the run keeps is also drawn to OUT/render/NNNNN.png as it is made.
     std::unique_ptr<drape::render::OffscreenScene> renderer;
@@ -98,8 +138,13 @@ int run_command(const RunArgs& a) {
                                  renderer->render(state.x, scene.cloth.triangles));
       };
     }
-    const drape::io::RunResult result = drape::io::run_scene(scene, options);
+    const drape::io::RunResult result = drape::io::run_scene(scene, options, resume ? &*resume : nullptr);
     progress.finish();
+    if (result.interrupted) {
+      std::fprintf(stderr, "drape run: interrupted after frame %d of %d; continue with: drape run --resume %s\n",
+                   result.frames, scene.frames, out_dir.c_str());
+      return 128 + static_cast<int>(stop_signal);  // the shell's code for death by that signal
+    }
     if (!a.quiet) print_summary(scene, result, out_dir);
   } catch (const std::exception& e) {
     progress.finish();
@@ -111,30 +156,63 @@ int run_command(const RunArgs& a) {
 
 }  // namespace
 
+/// A number of type T at least (or, if strict, above) `low`. CLI11's own PositiveNumber answers a
+/// typo with the whole range of a double; this says what is expected in one short line.
+template <class T>
+CLI::Validator number_from(T low, bool strict) {
+  const std::string bound = (strict ? "> " : ">= ") + std::to_string(low);
+  const std::string what = std::string(std::is_integral_v<T> ? "an integer " : "a number ") + bound;
+  return CLI::Validator(
+      [low, strict, what](std::string& text) {
+        T value{};
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+        const bool ok = ec == std::errc() && end == text.data() + text.size() && std::isfinite(static_cast<double>(value)) &&
+                        (strict ? value > low : value >= low);
+        return ok ? std::string() : "expected " + what + ", got '" + text + "'";
+      },
+      std::is_integral_v<T> ? "INT" : "NUMBER");
+}
+
 void add_run_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* run = app.add_subcommand("run", "Simulate a JSON scene and write meshes, metrics.csv and summary.json");
-  run->add_option("scene", args->scene_file, "Scene file (JSON, see docs/scenes.md); the built-in default scene if none")
-      ->check(CLI::ExistingFile);
+  // What defines a run: a resumed run takes all of it from its directory.
+  std::vector<CLI::Option*> scene_options;
+  scene_options.push_back(
+      run->add_option("scene", args->scene_file, "Scene file (JSON, see docs/scenes.md); the built-in default scene if none")
+          ->check(CLI::ExistingFile));
   std::vector<std::string> methods;
   for (ResponseMethod m : all_response_methods()) methods.emplace_back(to_string(m));
-  run->add_option("--method,-m", args->method,
-                  "Contact response: baseline (v = v + v_c), proposed (v = v_t + v_c) or stable (proposed plus "
-                  "position-level contacts inside the solve)")
-      ->check(CLI::IsMember(methods));
-  run->add_option("--out,-o", args->out_dir, "Output directory (default: out/<scene name>)");
+  scene_options.push_back(
+      run->add_option("--method,-m", args->method,
+                      "Contact response: baseline (v = v + v_c), proposed (v = v_t + v_c) or stable (proposed plus "
+                      "position-level contacts inside the solve)")
+          ->check(CLI::IsMember(methods)));
+  scene_options.push_back(run->add_option("--out,-o", args->out_dir, "Output directory (default: out/<scene name>)"));
   auto* frames = run->add_option("--frames", args->frames, "Frames to simulate (overrides the scene's duration)")
-                     ->check(CLI::PositiveNumber);
-  run->add_option("--seconds", args->seconds, "Seconds to simulate (overrides the scene's duration)")
-      ->check(CLI::PositiveNumber)
-      ->excludes(frames);
-  run->add_option("--format", args->format, "Mesh format of the frames")->check(CLI::IsMember({"obj", "ply"}));
-  run->add_option("--threads,-j", args->threads, "Worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
-  run->add_option("--set", args->overrides, "Override a scene field: KEY=VALUE, KEY a dotted path (cloth.resolution=64)")
-      ->type_name("KEY=VALUE");
+                     ->check(number_from(1, false));
+  scene_options.push_back(frames);
+  scene_options.push_back(run->add_option("--seconds", args->seconds, "Seconds to simulate (overrides the scene's duration)")
+                              ->check(number_from(0.0, true))
+                              ->excludes(frames));
+  scene_options.push_back(
+      run->add_option("--format", args->format, "Mesh format of the frames")->check(CLI::IsMember({"obj", "ply"})));
+  run->add_option("--threads,-j", args->threads, "Worker threads (0: all cores)")->check(number_from(0, false));
+  scene_options.push_back(
+      run->add_option("--set", args->overrides, "Override a scene field: KEY=VALUE, KEY a dotted path (cloth.resolution=64)")
+          ->type_name("KEY=VALUE"));
   run->add_flag("--quiet,-q", args->quiet, "No progress bar and no summary");
-  run->add_flag("--force,-f", args->force, "Write into a non-empty output directory");
-  run->add_flag("--render", args->render, "Also render each written frame to OUT/render/NNNNN.png (800x600, headless)");
+  scene_options.push_back(run->add_flag("--force,-f", args->force, "Write into a non-empty output directory"));
+  scene_options.push_back(
+      run->add_flag("--render", args->render, "Also render each written frame to OUT/render/NNNNN.png (800x600, headless)"));
+  run->add_option("--checkpoint-every", args->checkpoint_every,
+                  "Frames between checkpoints (DIR/checkpoint.bin, for --resume); 0: only when interrupted")
+      ->check(number_from(0, false));
+  auto* resume = run->add_option("--resume", args->resume_dir,
+                                 "Continue the interrupted run in DIR from its last checkpoint (same scene, same result)")
+                     ->type_name("DIR")
+                     ->check(CLI::ExistingDirectory);
+  for (CLI::Option* option : scene_options) resume->excludes(option);
 
   run->final_callback([args, &exit_code] { exit_code = run_command(*args); });
 }
