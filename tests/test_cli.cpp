@@ -1,5 +1,5 @@
 // The drape command line end to end: run, outputs, refusals and exit codes.
-#include "drape_process.hpp"
+#include "test_support.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -15,15 +15,9 @@ namespace {
 using drape_test::Result;
 Result drape(const std::string& args) { return drape_test::run_drape(args); }
 
-class Cli : public ::testing::Test {
+class Cli : public drape_test::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("drape-cli-" + std::to_string(std::random_device{}()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
-  const std::string scenes_ = std::string(DRAPE_SOURCE_DIR) + "/scenes/";
+  const std::string scenes_ = drape_test::kScenes;
 };
 
 nlohmann::json read_json(const fs::path& file) {

@@ -3,6 +3,8 @@
 #include <drape/io/mesh_check.hpp>
 #include <drape/io/mesh_io.hpp>
 
+#include "test_support.hpp"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -26,22 +28,8 @@ using drape::Vec3;
 using drape::io::MeshError;
 using drape::io::MeshFormat;
 
-class MeshFiles : public ::testing::Test {
+class MeshFiles : public drape_test::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("drape_test_mesh_io_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  fs::path write(const std::string& name, const std::string& text) const {
-    const fs::path file = dir_ / name;
-    std::ofstream(file, std::ios::binary) << text;
-    return file;
-  }
   static std::string read(const fs::path& file) {
     std::ifstream in(file, std::ios::binary);
     return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
@@ -65,8 +53,6 @@ class MeshFiles : public ::testing::Test {
     ADD_FAILURE() << "no MeshError for " << file;
     return {};
   }
-
-  fs::path dir_;
 };
 
 /// A small tilted sheet with coordinates that need every digit of a float.

@@ -1,5 +1,7 @@
 // drape render and drape compare end to end: images that show the cloth, reports whose tables agree
 // with the runs, and refusals of bad input that write nothing.
+#include "test_support.hpp"
+
 #include <drape/contact_response.hpp>
 #include <drape/io/mesh_io.hpp>
 #include <drape/render/image.hpp>
@@ -21,32 +23,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string output;
-};
+using drape_test::Result;
+using drape_test::run_drape;
 
-Result run_drape(const std::string& args) {
-  const std::string cmd = std::string(DRAPE_BINARY) + " " + args + " 2>&1";
-  Result r{-1, ""};
-  if (FILE* p = popen(cmd.c_str(), "r")) {
-    std::array<char, 4096> buf{};
-    while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) r.output.append(buf.data(), n);
-    const int status = pclose(p);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-  return r;
-}
-
-class Report : public ::testing::Test {
+class Report : public drape_test::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("drape-report-" + std::to_string(std::random_device{}()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
-  const std::string scenes_ = std::string(DRAPE_SOURCE_DIR) + "/scenes/";
+  const std::string scenes_ = drape_test::kScenes;
 };
 
 std::string read_text(const fs::path& file) {

@@ -1,7 +1,7 @@
 // Robustness end to end: every bad input of tests/data/bad/ and of the command line is refused with
 // exit code 2, one line and nothing written; runs that go wrong stop naming frame and vertex and
 // write no NaN; interrupted runs resume to the same bits; thread counts do not change results.
-#include "drape_process.hpp"
+#include "test_support.hpp"
 
 #include <drape/io/run.hpp>
 #include <drape/io/scene.hpp>
@@ -38,16 +38,7 @@ std::string read(const fs::path& file) {
 
 nlohmann::json read_json(const fs::path& file) { return nlohmann::json::parse(read(file)); }
 
-class Robustness : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("drape_test_robustness_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+class Robustness : public drape_test::TempDirTest {
 };
 
 /// A refusal: exit code 2, one line on the terminal holding `message`, and no output directory

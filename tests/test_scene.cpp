@@ -2,6 +2,8 @@
 // scene can be wrong, each checking that the message names the file, the dotted path and the fault.
 #include <drape/io/scene.hpp>
 
+#include "test_support.hpp"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -48,22 +50,8 @@ void expect_near(const Vec3& actual, const Vec3& expected, float tolerance = 1e-
 }
 
 /// Bad inputs are written to a fresh folder under the system temp directory, removed afterwards.
-class SceneFiles : public ::testing::Test {
+class SceneFiles : public drape_test::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("drape_test_scene_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  fs::path write(const std::string& name, const std::string& text) const {
-    const fs::path file = dir_ / name;
-    std::ofstream(file) << text;
-    return file;
-  }
   fs::path write_json(const std::string& name, const json& document) const { return write(name, document.dump(2)); }
 
   /// A small valid scene: an 8 x 8 sheet over a sphere.
@@ -97,8 +85,6 @@ class SceneFiles : public ::testing::Test {
     ADD_FAILURE() << "no SceneError for " << file;
     return {};
   }
-
-  fs::path dir_;
 };
 
 // ---- shipped and built-in scenes ----
