@@ -12,7 +12,7 @@ LevelSetGrid::LevelSetGrid(float voxel, float band, const std::vector<Brick>& br
   if (bricks.empty()) return;
   Coord low = Coord::Constant(std::numeric_limits<int>::max()), high = Coord::Constant(std::numeric_limits<int>::min());
   for (const Brick& b : bricks) {
-    assert((b.origin.array() % kCells == 0).all());
+    assert(b.origin.x() % kCells == 0 && b.origin.y() % kCells == 0 && b.origin.z() % kCells == 0);
     low = low.cwiseMin(b.origin / kCells);
     high = high.cwiseMax(b.origin / kCells);
   }
