@@ -12,6 +12,8 @@ packages=(
   # PNG files, H.264 videos, and the plots of tools/plot_compare.py
   libgl-dev libopengl-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgbm1 libpng-dev
   ffmpeg python3 python3-matplotlib
+  # drape view: a GLFW window with a Dear ImGui panel; its test runs under a virtual X server
+  libglfw3-dev libimgui-dev xvfb xauth
   # fuzzing (libFuzzer) and sanitizer builds
   clang libclang-rt-14-dev
 )
