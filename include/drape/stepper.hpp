@@ -55,6 +55,9 @@ class Stepper {
   StepSettings& settings() { return settings_; }
   /// The solids placed at time(): their frames and velocities of the last substep.
   const std::vector<Solid>& solids() const { return solids_; }
+  /// Changes a solid's Coulomb coefficient from the next substep on (a viewer's live tuning; the
+  /// placements stay the stepper's, driven by the motions).
+  void set_friction(std::size_t solid, float friction) { solids_.at(solid).friction = friction; }
   double time() const { return time_; }  ///< simulated time (s): substeps run times dt_s
   const ClothTopology& topology() const { return topology_; }
   const SubstepStats& last_substep() const { return stats_; }
