@@ -1,0 +1,36 @@
+#pragma once
+// The scripted input of `drape view --script FILE`: one command a line, so that a test (or a demo)
+// can drive the viewer without a person at the mouse.
+//   step N             advance N frames (the simulation runs only as the script says while it lasts)
+//   method NAME        switch the contact response (baseline, proposed, stable)
+//   screenshot FILE    write the scene as drawn now to a PNG file
+//   quit               close the viewer (exit 0)
+// Blank lines and lines starting with '#' are skipped.
+#include <drape/contact_response.hpp>
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace drape::view {
+
+/// A script that cannot be run; what() is one line, "FILE:LINE: MESSAGE".
+class ScriptError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ScriptCommand {
+  enum class Kind { Step, Method, Screenshot, Quit } kind = Kind::Quit;
+  int frames = 0;                       ///< Step
+  ResponseMethod method = ResponseMethod::Proposed;  ///< Method
+  std::filesystem::path file;           ///< Screenshot
+};
+
+/// Parses script text; `source` names it in errors. Throws ScriptError.
+std::vector<ScriptCommand> parse_script(const std::string& text, const std::string& source);
+/// Reads and parses a script file. Throws ScriptError (also when the file cannot be read).
+std::vector<ScriptCommand> load_script(const std::filesystem::path& file);
+
+}  // namespace drape::view
