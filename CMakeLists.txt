@@ -97,11 +97,26 @@ target_compile_definitions(drape_report PRIVATE
   DRAPE_INSTALLED_PLOT_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/drape/plot_compare.py")
 install(FILES tools/plot_compare.py DESTINATION ${CMAKE_INSTALL_DATADIR}/drape)
 
+# ---- drape::view: what the interactive viewer needs that is no window: its scripted input and its
+# orbiting camera. The window itself (GLFW, Dear ImGui) is `drape view`, in apps/drape.
+add_library(drape_view
+  src/view/script.cpp
+  src/view/orbit.cpp)
+add_library(drape::view ALIAS drape_view)
+set_target_properties(drape_view PROPERTIES EXPORT_NAME view OUTPUT_NAME drape_view)
+target_link_libraries(drape_view PUBLIC drape_render PRIVATE $<BUILD_INTERFACE:drape_warnings>)
+
 if(DRAPE_BUILD_APPS)
   find_package(CLI11 REQUIRED)
+  # drape view: GLFW for the window, Debian's Dear ImGui (its GLFW and OpenGL 3 backends are in libimgui.a)
+  find_package(glfw3 3.3 REQUIRED)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(imgui REQUIRED IMPORTED_TARGET imgui)
   add_executable(drape apps/drape/main.cpp apps/drape/run_command.cpp apps/drape/render_command.cpp
-                 apps/drape/compare_command.cpp apps/drape/sdf_command.cpp apps/drape/progress.cpp)
-  target_link_libraries(drape PRIVATE drape_io drape_report CLI11::CLI11 drape_warnings)
+                 apps/drape/compare_command.cpp apps/drape/sdf_command.cpp apps/drape/view_command.cpp
+                 apps/drape/progress.cpp)
+  target_link_libraries(drape PRIVATE drape_io drape_report drape_view CLI11::CLI11 glfw PkgConfig::imgui
+                        drape_warnings)
   target_compile_definitions(drape PRIVATE DRAPE_VERSION="${PROJECT_VERSION}")
   set_target_properties(drape PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
   install(TARGETS drape RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

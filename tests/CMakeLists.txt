@@ -27,6 +27,8 @@ target_link_libraries(test_report PRIVATE drape_render)
 drape_test(test_level_set test_level_set.cpp)
 drape_test(test_moving test_moving.cpp)
 drape_test(test_robustness test_robustness.cpp)
+drape_test(test_view test_view.cpp)
+target_link_libraries(test_view PRIVATE drape_view)
 
 # The soak test runs for minutes: built with the tests, run by hand (see the README), not by ctest.
 add_executable(drape_soak soak.cpp)

@@ -19,9 +19,10 @@ struct Result {
   std::string output;  // stdout and stderr
 };
 
-/// `drape ARGS` through the shell, stdout and stderr together.
-inline Result run_drape(const std::string& args) {
-  const std::string cmd = std::string(DRAPE_BINARY) + " " + args + " 2>&1";
+/// `PREFIX drape ARGS` through the shell, stdout and stderr together; PREFIX wraps the binary (an
+/// `env` that changes its environment, `xvfb-run`).
+inline Result run_drape_env(const std::string& prefix, const std::string& args) {
+  const std::string cmd = prefix + " " + std::string(DRAPE_BINARY) + " " + args + " 2>&1";
   Result r{-1, ""};
   if (FILE* p = popen(cmd.c_str(), "r")) {
     std::array<char, 4096> buf{};
@@ -31,6 +32,9 @@ inline Result run_drape(const std::string& args) {
   }
   return r;
 }
+
+/// `drape ARGS` through the shell, stdout and stderr together.
+inline Result run_drape(const std::string& args) { return run_drape_env("", args); }
 
 /// The shipped scenes, with a trailing slash.
 inline const std::string kScenes = std::string(DRAPE_SOURCE_DIR) + "/scenes/";

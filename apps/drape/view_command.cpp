@@ -1,0 +1,393 @@
+// `drape view`: a window (GLFW, OpenGL 3.3 core) that simulates a scene in real time and draws it
+// with the renderer of `drape render`, with a Dear ImGui panel to switch the contact response and
+// tune the step live. `--script FILE` drives it without a person (see drape/view/script.hpp).
+#include "commands.hpp"
+
+#include <drape/io/scene.hpp>
+#include <drape/render/renderer.hpp>
+#include <drape/view/orbit.hpp>
+#include <drape/view/script.hpp>
+
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+#include <imgui.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <deque>
+#include <memory>
+#include <optional>
+
+namespace drape::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct ViewArgs {
+  std::string scene, script, method;
+  std::vector<std::string> overrides;
+  int width = 1280, height = 800;
+};
+
+/// Whole frames run per drawn frame at most: when the simulation is slower than real time it falls
+/// behind instead of spending ever longer catching up.
+constexpr int kMaxFramesPerDraw = 4;
+
+/// Where the time of the last simulated frame went (the sum over its substeps).
+struct FrameTimes {
+  double total_s = 0, constraints_s = 0, search_s = 0, response_s = 0;
+};
+
+/// The scene's cloth and its stepper. Reset returns to the start and keeps the live settings.
+class Simulation {
+ public:
+  explicit Simulation(io::Scene scene)
+      : scene_(std::move(scene)), topology_(build_topology(scene_.cloth)), settings_(scene_.step) {
+    for (const Solid& s : scene_.solids) friction_.push_back(s.friction);
+    reset();
+  }
+  Simulation(const Simulation&) = delete;  // the stepper refers to topology_
+  Simulation& operator=(const Simulation&) = delete;
+
+  void reset() {
+    if (stepper_) settings_ = stepper_->settings();
+    state_ = make_state(scene_.cloth, scene_.mass, scene_.pins);
+    release(state_, scene_.initial_velocity, settings_);
+    stepper_ = std::make_unique<Stepper>(topology_, scene_.solids, settings_);
+    for (std::size_t k = 0; k < friction_.size(); ++k) stepper_->set_friction(k, friction_[k]);
+    frames_ = 0;
+  }
+
+  void frame() {
+    FrameTimes t;
+    const auto start = Clock::now();
+    for (int k = 0; k < stepper_->settings().substeps; ++k) {
+      stepper_->substep(state_);
+      const SubstepStats& s = stepper_->last_substep();
+      t.constraints_s += s.constraints_s;
+      t.search_s += s.search_s;
+      t.response_s += s.response_s;
+    }
+    t.total_s = std::chrono::duration<double>(Clock::now() - start).count();
+    times_ = t;
+    ++frames_;
+  }
+  void substep() { stepper_->substep(state_); }
+
+  const io::Scene& scene() const { return scene_; }
+  const ClothTopology& topology() const { return topology_; }
+  const ClothState& state() const { return state_; }
+  Stepper& stepper() { return *stepper_; }
+  std::vector<float>& friction() { return friction_; }
+  const FrameTimes& times() const { return times_; }
+  long frames() const { return frames_; }
+  bool solids_move() const {
+    for (const Solid& s : scene_.solids)
+      if (s.motion.moving()) return true;
+    return false;
+  }
+
+ private:
+  io::Scene scene_;
+  ClothTopology topology_;
+  StepSettings settings_;       ///< what the next reset starts with
+  std::vector<float> friction_;  ///< live Coulomb coefficients, one per solid
+  ClothState state_;
+  std::unique_ptr<Stepper> stepper_;
+  FrameTimes times_;
+  long frames_ = 0;
+};
+
+class Viewer {
+ public:
+  Viewer(GLFWwindow* window, io::Scene scene, std::deque<view::ScriptCommand> script)
+      : window_(window), sim_(std::move(scene)), script_(std::move(script)),
+        bounds_(view::view_bounds(sim_.scene().solids, sim_.state().x)),
+        camera_(render::frame_camera(bounds_, aspect())),
+        playing_(script_.empty()) {}
+
+  /// Runs until the window closes or the script quits; returns the exit code.
+  int run() {
+    auto last = Clock::now();
+    while (!glfwWindowShouldClose(window_) && !quit_) {
+      glfwPollEvents();
+      const auto now = Clock::now();
+      const double wall_dt = std::chrono::duration<double>(now - last).count();
+      last = now;
+      draw_ms_ = 0.9 * draw_ms_ + 0.1 * 1e3 * wall_dt;  // smoothed, so the number can be read
+
+      ImGui_ImplOpenGL3_NewFrame();
+      ImGui_ImplGlfw_NewFrame();
+      ImGui::NewFrame();
+      handle_input();
+      try {
+        if (!script_.empty()) run_script();
+        else if (playing_) advance(wall_dt);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "drape view: %s\n", e.what());
+        return kExitFailure;
+      }
+      if (quit_) break;
+      draw();
+      glfwSwapBuffers(window_);
+    }
+    return kExitSuccess;
+  }
+
+ private:
+  GLFWwindow* window_;
+  Simulation sim_;
+  std::deque<view::ScriptCommand> script_;
+  int script_frames_left_ = 0;
+  render::Aabb bounds_;
+  view::OrbitCamera camera_;
+  std::unique_ptr<render::Renderer> renderer_;
+  bool playing_, quit_ = false, help_ = false;
+  float speed_ = 1.0f;  ///< simulated seconds per wall second (slow motion below 1)
+  double lag_s_ = 0;    ///< simulated time owed to the wall clock
+  double draw_ms_ = 16.7;
+
+  float aspect() const {
+    int w = 0, h = 0;
+    glfwGetFramebufferSize(window_, &w, &h);
+    return h > 0 ? static_cast<float>(w) / static_cast<float>(h) : 1.0f;
+  }
+
+  void set_method(ResponseMethod m) { sim_.stepper().settings().method = m; }
+
+  /// One script command per drawn frame (and one frame of a `step` per drawn frame), so the window
+  /// shows the scripted run as it goes.
+  void run_script() {
+    if (script_frames_left_ > 0) {
+      sim_.frame();
+      if (--script_frames_left_ == 0) script_.pop_front();
+      return;
+    }
+    const view::ScriptCommand& c = script_.front();
+    switch (c.kind) {
+      case view::ScriptCommand::Kind::Step: script_frames_left_ = c.frames; return;  // popped when done
+      case view::ScriptCommand::Kind::Method: set_method(c.method); break;
+      case view::ScriptCommand::Kind::Screenshot: screenshot(c.file); break;
+      case view::ScriptCommand::Kind::Quit: quit_ = true; break;
+    }
+    script_.pop_front();
+  }
+
+  void screenshot(const std::filesystem::path& file) {
+    ensure_renderer();
+    if (!renderer_) throw std::runtime_error("screenshot " + file.string() + ": the window has no size");
+    const render::ClothView cloth{sim_.state().x, sim_.topology().triangles};
+    render::write_png(file, renderer_->render(cloth, camera_.camera()));
+  }
+
+  /// Real time: whole frames of dt while the simulation lags the wall clock (scaled by speed_).
+  void advance(double wall_dt) {
+    lag_s_ += speed_ * wall_dt;
+    const double dt = sim_.stepper().settings().dt;
+    for (int n = 0; lag_s_ >= dt && n < kMaxFramesPerDraw; ++n) {
+      sim_.frame();
+      lag_s_ -= dt;
+    }
+    if (lag_s_ >= dt) lag_s_ = 0;  // too slow for real time: run behind rather than catch up
+  }
+
+  void handle_input() {
+    const ImGuiIO& io = ImGui::GetIO();
+    if (!io.WantCaptureKeyboard) {
+      if (ImGui::IsKeyPressed(GLFW_KEY_SPACE, false)) playing_ = !playing_;
+      if (ImGui::IsKeyPressed(GLFW_KEY_RIGHT) || ImGui::IsKeyPressed(GLFW_KEY_PERIOD)) step_frame();
+      if (ImGui::IsKeyPressed(GLFW_KEY_S)) step_substep();
+      if (ImGui::IsKeyPressed(GLFW_KEY_R, false)) sim_.reset();
+      if (ImGui::IsKeyPressed(GLFW_KEY_1, false)) set_method(ResponseMethod::Baseline);
+      if (ImGui::IsKeyPressed(GLFW_KEY_2, false)) set_method(ResponseMethod::Proposed);
+      if (ImGui::IsKeyPressed(GLFW_KEY_3, false)) set_method(ResponseMethod::Stable);
+      if (ImGui::IsKeyPressed(GLFW_KEY_ESCAPE, false)) quit_ = true;
+      for (const ImWchar ch : io.InputQueueCharacters)
+        if (ch == '?' || ch == 'h') help_ = !help_;
+    }
+    if (!io.WantCaptureMouse) {
+      const float dx = io.MouseDelta.x, dy = io.MouseDelta.y;
+      if (io.MouseDown[ImGuiMouseButton_Left]) camera_.orbit(dx, dy);
+      if (io.MouseDown[ImGuiMouseButton_Right] || io.MouseDown[ImGuiMouseButton_Middle])
+        camera_.pan(dx, dy, io.DisplaySize.y);
+      if (io.MouseWheel != 0.0f) camera_.zoom(io.MouseWheel);
+    }
+  }
+
+  void step_frame() {
+    playing_ = false;
+    sim_.frame();
+  }
+  void step_substep() {
+    playing_ = false;
+    sim_.substep();
+  }
+
+  /// A renderer of the framebuffer's size (the renderer's viewport is fixed: a resize makes a new one).
+  void ensure_renderer() {
+    int w = 0, h = 0;
+    glfwGetFramebufferSize(window_, &w, &h);
+    if (w <= 0 || h <= 0) {
+      renderer_.reset();
+      return;
+    }
+    if (!renderer_ || renderer_->width() != w || renderer_->height() != h) {
+      renderer_ = std::make_unique<render::Renderer>(w, h);
+      renderer_->set_scene(render::scene_meshes(sim_.stepper().solids(), bounds_), bounds_);
+    } else if (sim_.solids_move()) {
+      renderer_->set_scene(render::scene_meshes(sim_.stepper().solids(), bounds_), bounds_);
+    }
+  }
+
+  void draw() {
+    ensure_renderer();
+    if (renderer_) renderer_->draw({sim_.state().x, sim_.topology().triangles}, camera_.camera());
+    panel();
+    if (help_) help();
+    ImGui::Render();
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+  }
+
+  void panel() {
+    ImGui::SetNextWindowPos(ImVec2(10, 10), ImGuiCond_FirstUseEver);
+    ImGui::Begin("drape", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
+    const FrameTimes& t = sim_.times();
+    ImGui::Text("%.0f frames/s (%.1f ms per drawn frame)", 1e3 / draw_ms_, draw_ms_);
+    ImGui::Text("simulation %.2f ms per frame: constraints %.2f, search %.2f, response %.2f", 1e3 * t.total_s,
+                1e3 * t.constraints_s, 1e3 * t.search_s, 1e3 * t.response_s);
+    Stepper& stepper = sim_.stepper();
+    ImGui::Text("t = %.2f s (frame %ld)%s", stepper.time(), sim_.frames(), script_.empty() ? "" : "  [script]");
+    if (ImGui::Button(playing_ ? "Pause" : "Play")) playing_ = !playing_;
+    ImGui::SameLine();
+    if (ImGui::Button("Step frame")) step_frame();
+    ImGui::SameLine();
+    if (ImGui::Button("Step substep")) step_substep();
+    ImGui::SameLine();
+    if (ImGui::Button("Reset")) sim_.reset();
+    ImGui::SliderFloat("speed", &speed_, 0.05f, 1.0f, "%.2f x real time");
+
+    ImGui::Separator();
+    StepSettings& s = stepper.settings();
+    for (const ResponseMethod m : all_response_methods()) {
+      const std::string name(to_string(m));
+      if (ImGui::RadioButton(name.c_str(), s.method == m)) s.method = m;
+      ImGui::SameLine();
+    }
+    ImGui::Text("(1, 2, 3)");
+    ImGui::SliderInt("substeps", &s.substeps, 1, 50);
+    ImGui::SliderInt("iterations", &s.iterations, 1, 50);
+    constexpr ImGuiSliderFlags kLog = ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat;
+    ImGui::SliderFloat("stretch compliance (m/N)", &s.stretch_compliance, 0.0f, 1e-2f, "%.2e", kLog);
+    ImGui::SliderFloat("bend compliance (m/N)", &s.bend_compliance, 0.0f, 1.0f, "%.2e", kLog);
+    ImGui::SliderFloat("thickness (m)", &s.contact.thickness, 0.0f, 0.05f, "%.4f");
+    ImGui::SliderFloat3("gravity (m/s^2)", s.gravity.data(), -20.0f, 20.0f, "%.2f");
+    std::vector<float>& friction = sim_.friction();
+    for (std::size_t k = 0; k < friction.size(); ++k) {
+      const std::string label = "friction: " + stepper.solids()[k].name + "##" + std::to_string(k);
+      if (ImGui::SliderFloat(label.c_str(), &friction[k], 0.0f, 1.5f, "%.2f")) stepper.set_friction(k, friction[k]);
+    }
+    ImGui::TextDisabled("? for the shortcuts");
+    ImGui::End();
+  }
+
+  void help() {
+    ImGui::SetNextWindowPos(ImVec2(ImGui::GetIO().DisplaySize.x - 10, 10), ImGuiCond_Always, ImVec2(1, 0));
+    ImGui::Begin("shortcuts", &help_, ImGuiWindowFlags_AlwaysAutoResize);
+    constexpr const char* kShortcuts[][2] = {
+        {"space", "play / pause"},       {"right or .", "step one frame"},  {"s", "step one substep"},
+        {"r", "reset"},                  {"1 2 3", "baseline / proposed / stable"},
+        {"left drag", "orbit"},          {"right or middle drag", "pan"}, {"wheel", "zoom"},
+        {"? or h", "this help"},         {"esc", "quit"}};
+    for (const auto& [key, what] : kShortcuts) {
+      ImGui::TextUnformatted(key);
+      ImGui::SameLine(170);
+      ImGui::TextUnformatted(what);
+    }
+    ImGui::End();
+  }
+};
+
+void report_glfw_error(int /*code*/, const char* description) { std::fprintf(stderr, "drape view: GLFW: %s\n", description); }
+
+int view_command(const ViewArgs& a) {
+  io::Scene scene;
+  std::deque<view::ScriptCommand> script;
+  try {
+    scene = a.scene.empty() ? io::load_builtin_scene(a.overrides) : io::load_scene(a.scene, a.overrides);
+    if (!a.method.empty()) {
+      const std::optional<ResponseMethod> m = parse_response_method(a.method);
+      if (!m) throw std::invalid_argument("--method: unknown method '" + a.method + "' (baseline, proposed or stable)");
+      scene.step.method = *m;
+    }
+    if (!a.script.empty()) {
+      const std::vector<view::ScriptCommand> commands = view::load_script(a.script);
+      script.assign(commands.begin(), commands.end());
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "drape view: %s\n", e.what());
+    return kExitBadInput;
+  }
+
+  // GLFW (X11) cannot start without a display; say so in one line rather than in GLFW's words.
+  const char* display = std::getenv("DISPLAY");
+  const char* wayland = std::getenv("WAYLAND_DISPLAY");
+  const bool has_display = (display != nullptr && *display != '\0') || (wayland != nullptr && *wayland != '\0');
+  if (!has_display || !glfwInit()) {
+    std::fprintf(stderr, "drape view: no display available (set DISPLAY or run under xvfb-run)\n");
+    return kExitBadInput;
+  }
+  glfwSetErrorCallback(report_glfw_error);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+  const std::string title = "drape view: " + scene.name;
+  GLFWwindow* window = glfwCreateWindow(a.width, a.height, title.c_str(), nullptr, nullptr);
+  if (window == nullptr) {
+    std::fprintf(stderr, "drape view: cannot open an OpenGL 3.3 core window (install libgl1-mesa-dri)\n");
+    glfwTerminate();
+    return kExitFailure;
+  }
+  glfwMakeContextCurrent(window);
+  glfwSwapInterval(script.empty() ? 1 : 0);  // a script runs as fast as it can
+
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini left in the user's folder
+  ImGui_ImplGlfw_InitForOpenGL(window, true);
+  ImGui_ImplOpenGL3_Init("#version 330 core");
+  int code = kExitSuccess;
+  try {
+    Viewer viewer(window, std::move(scene), std::move(script));  // GL objects die before the context
+    code = viewer.run();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "drape view: %s\n", e.what());
+    code = kExitFailure;
+  }
+  ImGui_ImplOpenGL3_Shutdown();
+  ImGui_ImplGlfw_Shutdown();
+  ImGui::DestroyContext();
+  glfwDestroyWindow(window);
+  glfwTerminate();
+  return code;
+}
+
+}  // namespace
+
+void add_view_command(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<ViewArgs>();
+  CLI::App* cmd = app.add_subcommand("view", "Simulate a scene in real time in a window (play, tune, switch responses)");
+  cmd->add_option("scene", args->scene, "Scene JSON file (default: the built-in scene)");
+  cmd->add_option("--set", args->overrides, "Override a scene field: KEY=VALUE (dotted path), repeatable");
+  cmd->add_option("--method,-m", args->method, "Contact response to start with: baseline, proposed or stable");
+  cmd->add_option("--script", args->script,
+                  "Commands, one a line: step N, method NAME, screenshot FILE.png, quit (drives the viewer)");
+  cmd->add_option("--width", args->width, "Window width in pixels")->check(CLI::Range(64, 8192));
+  cmd->add_option("--height", args->height, "Window height in pixels")->check(CLI::Range(64, 8192));
+  cmd->final_callback([args, &exit_code] { exit_code = view_command(*args); });
+}
+
+}  // namespace drape::cli
