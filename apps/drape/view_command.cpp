@@ -4,6 +4,7 @@
 #include "commands.hpp"
 
 #include <drape/io/scene.hpp>
+#include <drape/metrics.hpp>
 #include <drape/render/renderer.hpp>
 #include <drape/view/orbit.hpp>
 #include <drape/view/script.hpp>
@@ -14,6 +15,7 @@
 #include <backends/imgui_impl_opengl3.h>
 #include <imgui.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -35,6 +37,9 @@ struct ViewArgs {
 /// Whole frames run per drawn frame at most: when the simulation is slower than real time it falls
 /// behind instead of spending ever longer catching up.
 constexpr int kMaxFramesPerDraw = 4;
+
+/// Substeps of metrics the live plots show (the last 3 s at the default 5 substeps of 0.01 s).
+constexpr std::size_t kPlotSamples = 1500;
 
 /// Where the time of the last simulated frame went (the sum over its substeps).
 struct FrameTimes {
@@ -58,24 +63,36 @@ class Simulation {
     release(state_, scene_.initial_velocity, settings_);
     stepper_ = std::make_unique<Stepper>(topology_, scene_.solids, settings_);
     for (std::size_t k = 0; k < friction_.size(); ++k) stepper_->set_friction(k, friction_[k]);
+    // The recorder reads the stepper's solids (placed at each substep), so it is remade with it.
+    recorder_ = std::make_unique<MetricsRecorder>(topology_, stepper_->solids(), settings_.gravity, scene_.metrics);
+    recorder_->start(state_);
+    jitter_.clear();
+    penetration_.clear();
     frames_ = 0;
   }
 
   void frame() {
     FrameTimes t;
-    const auto start = Clock::now();
     for (int k = 0; k < stepper_->settings().substeps; ++k) {
-      stepper_->substep(state_);
+      t.total_s += substep();
       const SubstepStats& s = stepper_->last_substep();
       t.constraints_s += s.constraints_s;
       t.search_s += s.search_s;
       t.response_s += s.response_s;
     }
-    t.total_s = std::chrono::duration<double>(Clock::now() - start).count();
     times_ = t;
     ++frames_;
   }
-  void substep() { stepper_->substep(state_); }
+  /// Returns the substep's wall time (s), without the metrics recorded after it.
+  double substep() {
+    const auto start = Clock::now();
+    stepper_->substep(state_);
+    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    const SubstepMetrics m = recorder_->record(stepper_->time(), state_, stepper_->last_substep().corrected_vertices);
+    push(jitter_, m.contact_normal_rms);
+    push(penetration_, m.penetration);
+    return seconds;
+  }
 
   const io::Scene& scene() const { return scene_; }
   const ClothTopology& topology() const { return topology_; }
@@ -84,6 +101,10 @@ class Simulation {
   std::vector<float>& friction() { return friction_; }
   const FrameTimes& times() const { return times_; }
   long frames() const { return frames_; }
+  /// Per substep, oldest first: the RMS normal motion of the vertices in contact (jitter_rms's
+  /// samples) and the deepest penetration (m).
+  const std::vector<float>& jitter() const { return jitter_; }
+  const std::vector<float>& penetration() const { return penetration_; }
   bool solids_move() const {
     for (const Solid& s : scene_.solids)
       if (s.motion.moving()) return true;
@@ -97,8 +118,15 @@ class Simulation {
   std::vector<float> friction_;  ///< live Coulomb coefficients, one per solid
   ClothState state_;
   std::unique_ptr<Stepper> stepper_;
+  std::unique_ptr<MetricsRecorder> recorder_;
+  std::vector<float> jitter_, penetration_;
   FrameTimes times_;
   long frames_ = 0;
+
+  static void push(std::vector<float>& samples, float value) {
+    if (samples.size() == kPlotSamples) samples.erase(samples.begin());
+    samples.push_back(value);
+  }
 };
 
 class Viewer {
@@ -289,8 +317,20 @@ class Viewer {
       const std::string label = "friction: " + stepper.solids()[k].name + "##" + std::to_string(k);
       if (ImGui::SliderFloat(label.c_str(), &friction[k], 0.0f, 1.5f, "%.2f")) stepper.set_friction(k, friction[k]);
     }
+    plot("jitter (m)", sim_.jitter());
+    plot("penetration (m)", sim_.penetration());
     ImGui::TextDisabled("? for the shortcuts");
     ImGui::End();
+  }
+
+  /// The last kPlotSamples substeps of one metric, scaled to their maximum, the latest value on top.
+  static void plot(const char* label, const std::vector<float>& samples) {
+    const float latest = samples.empty() ? 0.0f : samples.back();
+    const float top = samples.empty() ? 0.0f : *std::max_element(samples.begin(), samples.end());
+    char overlay[64];
+    std::snprintf(overlay, sizeof overlay, "now %.2e, max %.2e", static_cast<double>(latest), static_cast<double>(top));
+    ImGui::PlotLines(label, samples.data(), static_cast<int>(samples.size()), 0, overlay, 0.0f,
+                     top > 0.0f ? top : 1e-6f, ImVec2(360, 60));
   }
 
   void help() {
