@@ -16,10 +16,12 @@
 #include <imgui.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <filesystem>
 #include <memory>
 #include <optional>
 
@@ -131,11 +133,12 @@ class Simulation {
 
 class Viewer {
  public:
-  Viewer(GLFWwindow* window, io::Scene scene, std::deque<view::ScriptCommand> script)
-      : window_(window), sim_(std::move(scene)), script_(std::move(script)),
-        bounds_(view::view_bounds(sim_.scene().solids, sim_.state().x)),
-        camera_(render::frame_camera(bounds_, aspect())),
-        playing_(script_.empty()) {}
+  /// `overrides` apply to the scene file and its reloads, not to other files opened.
+  Viewer(GLFWwindow* window, io::Scene scene, std::vector<std::string> overrides,
+         std::deque<view::ScriptCommand> script)
+      : window_(window), overrides_(std::move(overrides)), script_(std::move(script)), playing_(script_.empty()) {
+    open(std::move(scene), true);
+  }
 
   /// Runs until the window closes or the script quits; returns the exit code.
   int run() {
@@ -159,6 +162,7 @@ class Viewer {
         return kExitFailure;
       }
       if (quit_) break;
+      watch();
       draw();
       glfwSwapBuffers(window_);
     }
@@ -167,11 +171,17 @@ class Viewer {
 
  private:
   GLFWwindow* window_;
-  Simulation sim_;
+  std::vector<std::string> overrides_;
+  std::unique_ptr<Simulation> sim_;
+  std::filesystem::path file_;            ///< the scene file shown, watched for changes (empty: built-in)
+  std::filesystem::file_time_type file_time_;
+  Clock::time_point last_check_;
+  std::array<char, 1024> path_field_{};  ///< the panel's "scene file" field
+  std::string load_error_;               ///< why the last open or reload failed, shown in the panel
   std::deque<view::ScriptCommand> script_;
   int script_frames_left_ = 0;
   render::Aabb bounds_;
-  view::OrbitCamera camera_;
+  view::OrbitCamera camera_{render::Camera{}};
   std::unique_ptr<render::Renderer> renderer_;
   bool playing_, quit_ = false, help_ = false;
   float speed_ = 1.0f;  ///< simulated seconds per wall second (slow motion below 1)
@@ -184,13 +194,58 @@ class Viewer {
     return h > 0 ? static_cast<float>(w) / static_cast<float>(h) : 1.0f;
   }
 
-  void set_method(ResponseMethod m) { sim_.stepper().settings().method = m; }
+  void set_method(ResponseMethod m) { sim_->stepper().settings().method = m; }
+
+  /// Simulates `scene` from its start, with the response chosen now; `reframe` points the camera at
+  /// it (a different scene rather than a reload of this one).
+  void open(io::Scene scene, bool reframe) {
+    const std::optional<ResponseMethod> method =
+        sim_ ? std::optional(sim_->stepper().settings().method) : std::nullopt;
+    if (method) scene.step.method = *method;
+    sim_ = std::make_unique<Simulation>(std::move(scene));
+    bounds_ = view::view_bounds(sim_->scene().solids, sim_->state().x);
+    if (reframe) camera_ = view::OrbitCamera(render::frame_camera(bounds_, aspect()));
+    renderer_.reset();  // the next draw uploads the new solids
+    file_.clear();
+    if (sim_->scene().source != "<built-in>") {
+      file_ = sim_->scene().source;
+      std::error_code ec;
+      file_time_ = std::filesystem::last_write_time(file_, ec);
+    }
+    std::snprintf(path_field_.data(), path_field_.size(), "%s", file_.string().c_str());
+    load_error_.clear();
+  }
+
+  /// Opens a scene file; on failure the current scene stays and the panel says why. Overrides from
+  /// the command line apply to reloads of their scene only.
+  void open_file(const std::filesystem::path& file, bool reload) {
+    try {
+      // The command line's overrides were written for its scene: another file is opened without.
+      std::vector<std::string> overrides = reload ? overrides_ : std::vector<std::string>{};
+      open(io::load_scene(file, overrides), !reload);
+      overrides_ = std::move(overrides);
+    } catch (const std::exception& e) {
+      load_error_ = e.what();
+    }
+  }
+
+  /// Reloads the scene when its file changed on disk (checked twice a second: a stat is cheap, but
+  /// not free on network folders). A half-saved file fails to load and waits for the next save.
+  void watch() {
+    if (file_.empty() || Clock::now() - last_check_ < std::chrono::milliseconds(500)) return;
+    last_check_ = Clock::now();
+    std::error_code ec;
+    const std::filesystem::file_time_type t = std::filesystem::last_write_time(file_, ec);
+    if (ec || t == file_time_) return;
+    file_time_ = t;
+    open_file(file_, true);
+  }
 
   /// One script command per drawn frame (and one frame of a `step` per drawn frame), so the window
   /// shows the scripted run as it goes.
   void run_script() {
     if (script_frames_left_ > 0) {
-      sim_.frame();
+      sim_->frame();
       if (--script_frames_left_ == 0) script_.pop_front();
       return;
     }
@@ -207,16 +262,16 @@ class Viewer {
   void screenshot(const std::filesystem::path& file) {
     ensure_renderer();
     if (!renderer_) throw std::runtime_error("screenshot " + file.string() + ": the window has no size");
-    const render::ClothView cloth{sim_.state().x, sim_.topology().triangles};
+    const render::ClothView cloth{sim_->state().x, sim_->topology().triangles};
     render::write_png(file, renderer_->render(cloth, camera_.camera()));
   }
 
   /// Real time: whole frames of dt while the simulation lags the wall clock (scaled by speed_).
   void advance(double wall_dt) {
     lag_s_ += speed_ * wall_dt;
-    const double dt = sim_.stepper().settings().dt;
+    const double dt = sim_->stepper().settings().dt;
     for (int n = 0; lag_s_ >= dt && n < kMaxFramesPerDraw; ++n) {
-      sim_.frame();
+      sim_->frame();
       lag_s_ -= dt;
     }
     if (lag_s_ >= dt) lag_s_ = 0;  // too slow for real time: run behind rather than catch up
@@ -228,7 +283,7 @@ class Viewer {
       if (ImGui::IsKeyPressed(GLFW_KEY_SPACE, false)) playing_ = !playing_;
       if (ImGui::IsKeyPressed(GLFW_KEY_RIGHT) || ImGui::IsKeyPressed(GLFW_KEY_PERIOD)) step_frame();
       if (ImGui::IsKeyPressed(GLFW_KEY_S)) step_substep();
-      if (ImGui::IsKeyPressed(GLFW_KEY_R, false)) sim_.reset();
+      if (ImGui::IsKeyPressed(GLFW_KEY_R, false)) sim_->reset();
       if (ImGui::IsKeyPressed(GLFW_KEY_1, false)) set_method(ResponseMethod::Baseline);
       if (ImGui::IsKeyPressed(GLFW_KEY_2, false)) set_method(ResponseMethod::Proposed);
       if (ImGui::IsKeyPressed(GLFW_KEY_3, false)) set_method(ResponseMethod::Stable);
@@ -247,11 +302,11 @@ class Viewer {
 
   void step_frame() {
     playing_ = false;
-    sim_.frame();
+    sim_->frame();
   }
   void step_substep() {
     playing_ = false;
-    sim_.substep();
+    sim_->substep();
   }
 
   /// A renderer of the framebuffer's size (the renderer's viewport is fixed: a resize makes a new one).
@@ -264,15 +319,15 @@ class Viewer {
     }
     if (!renderer_ || renderer_->width() != w || renderer_->height() != h) {
       renderer_ = std::make_unique<render::Renderer>(w, h);
-      renderer_->set_scene(render::scene_meshes(sim_.stepper().solids(), bounds_), bounds_);
-    } else if (sim_.solids_move()) {
-      renderer_->set_scene(render::scene_meshes(sim_.stepper().solids(), bounds_), bounds_);
+      renderer_->set_scene(render::scene_meshes(sim_->stepper().solids(), bounds_), bounds_);
+    } else if (sim_->solids_move()) {
+      renderer_->set_scene(render::scene_meshes(sim_->stepper().solids(), bounds_), bounds_);
     }
   }
 
   void draw() {
     ensure_renderer();
-    if (renderer_) renderer_->draw({sim_.state().x, sim_.topology().triangles}, camera_.camera());
+    if (renderer_) renderer_->draw({sim_->state().x, sim_->topology().triangles}, camera_.camera());
     panel();
     if (help_) help();
     ImGui::Render();
@@ -282,19 +337,19 @@ class Viewer {
   void panel() {
     ImGui::SetNextWindowPos(ImVec2(10, 10), ImGuiCond_FirstUseEver);
     ImGui::Begin("drape", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
-    const FrameTimes& t = sim_.times();
+    const FrameTimes& t = sim_->times();
     ImGui::Text("%.0f frames/s (%.1f ms per drawn frame)", 1e3 / draw_ms_, draw_ms_);
     ImGui::Text("simulation %.2f ms per frame: constraints %.2f, search %.2f, response %.2f", 1e3 * t.total_s,
                 1e3 * t.constraints_s, 1e3 * t.search_s, 1e3 * t.response_s);
-    Stepper& stepper = sim_.stepper();
-    ImGui::Text("t = %.2f s (frame %ld)%s", stepper.time(), sim_.frames(), script_.empty() ? "" : "  [script]");
+    Stepper& stepper = sim_->stepper();
+    ImGui::Text("t = %.2f s (frame %ld)%s", stepper.time(), sim_->frames(), script_.empty() ? "" : "  [script]");
     if (ImGui::Button(playing_ ? "Pause" : "Play")) playing_ = !playing_;
     ImGui::SameLine();
     if (ImGui::Button("Step frame")) step_frame();
     ImGui::SameLine();
     if (ImGui::Button("Step substep")) step_substep();
     ImGui::SameLine();
-    if (ImGui::Button("Reset")) sim_.reset();
+    if (ImGui::Button("Reset")) sim_->reset();
     ImGui::SliderFloat("speed", &speed_, 0.05f, 1.0f, "%.2f x real time");
 
     ImGui::Separator();
@@ -312,13 +367,20 @@ class Viewer {
     ImGui::SliderFloat("bend compliance (m/N)", &s.bend_compliance, 0.0f, 1.0f, "%.2e", kLog);
     ImGui::SliderFloat("thickness (m)", &s.contact.thickness, 0.0f, 0.05f, "%.4f");
     ImGui::SliderFloat3("gravity (m/s^2)", s.gravity.data(), -20.0f, 20.0f, "%.2f");
-    std::vector<float>& friction = sim_.friction();
+    std::vector<float>& friction = sim_->friction();
     for (std::size_t k = 0; k < friction.size(); ++k) {
       const std::string label = "friction: " + stepper.solids()[k].name + "##" + std::to_string(k);
       if (ImGui::SliderFloat(label.c_str(), &friction[k], 0.0f, 1.5f, "%.2f")) stepper.set_friction(k, friction[k]);
     }
-    plot("jitter (m)", sim_.jitter());
-    plot("penetration (m)", sim_.penetration());
+    plot("jitter (m)", sim_->jitter());
+    plot("penetration (m)", sim_->penetration());
+    ImGui::Separator();
+    ImGui::InputText("##scene", path_field_.data(), path_field_.size());
+    ImGui::SameLine();
+    if (ImGui::Button("Open")) open_file(path_field_.data(), false);
+    ImGui::SameLine();
+    ImGui::TextDisabled(file_.empty() ? "(built-in scene)" : "(reloads on change)");
+    if (!load_error_.empty()) ImGui::TextColored(ImVec4(1.0f, 0.4f, 0.3f, 1.0f), "%s", load_error_.c_str());
     ImGui::TextDisabled("? for the shortcuts");
     ImGui::End();
   }
@@ -401,7 +463,7 @@ int view_command(const ViewArgs& a) {
   ImGui_ImplOpenGL3_Init("#version 330 core");
   int code = kExitSuccess;
   try {
-    Viewer viewer(window, std::move(scene), std::move(script));  // GL objects die before the context
+    Viewer viewer(window, std::move(scene), a.overrides, std::move(script));  // GL objects die before the context
     code = viewer.run();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "drape view: %s\n", e.what());
