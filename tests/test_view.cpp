@@ -131,3 +131,19 @@ TEST_F(View, ScriptedRunUnderXvfbTakesScreenshotsThatShowTheClothMoving) {
   EXPECT_LT(cloth_share(b), 0.9);
   EXPECT_GT(changed_share(a, b), 0.01) << "the sheet fell 20 frames between the screenshots";
 }
+
+TEST(ViewCamera, TheRayThroughTheCentreHitsTheTargetAndPickingFindsTheNearestPointOnIt) {
+  drape::render::Camera start;
+  start.eye = drape::Vec3(0, 1, 3);
+  start.target = drape::Vec3(0, 1, 0);
+  const drape::view::OrbitCamera camera(start);
+  const drape::Vec3 centre = camera.ray(320, 240, 640, 480);
+  EXPECT_LT((centre - drape::Vec3(0, 0, -1)).norm(), 1e-5f);
+  EXPECT_GT(camera.ray(600, 240, 640, 480).x(), 0.1f);  // right of centre looks right
+  EXPECT_GT(camera.ray(320, 10, 640, 480).y(), 0.1f);   // the top of the window looks up
+  const std::vector<drape::Vec3> points = {{0, 1, -1}, {0, 1, 1}, {0.5f, 1, 2}, {0, 1, 5}};
+  // Two points lie on the ray in front of the eye: the nearer wins; the one behind the eye and the
+  // one off the ray never do.
+  EXPECT_EQ(drape::view::pick_point(points, start.eye, centre, 0.02f), std::optional<std::size_t>(1));
+  EXPECT_EQ(drape::view::pick_point(points, start.eye, drape::Vec3(0, 1, 0), 0.02f), std::nullopt);
+}

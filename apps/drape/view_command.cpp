@@ -39,6 +39,8 @@ struct ViewArgs {
 /// Whole frames run per drawn frame at most: when the simulation is slower than real time it falls
 /// behind instead of spending ever longer catching up.
 constexpr int kMaxFramesPerDraw = 4;
+/// How far from the mouse's ray a cloth vertex may be and still be grabbed (radians).
+constexpr float kPickRadians = 0.015f;
 
 /// Substeps of metrics the live plots show (the last 3 s at the default 5 substeps of 0.01 s).
 constexpr std::size_t kPlotSamples = 1500;
@@ -70,7 +72,23 @@ class Simulation {
     recorder_->start(state_);
     jitter_.clear();
     penetration_.clear();
+    grabbed_.reset();
     frames_ = 0;
+  }
+
+  /// Holds vertex i at `target`: a temporary attachment that makes it kinematic (as a pin) while
+  /// the mouse drags it, so its neighbours' constraints pull the rest of the cloth after it.
+  void grab(std::size_t i, const Vec3& target) {
+    if (grabbed_ && grabbed_->vertex != i) release_grab();
+    if (!grabbed_) grabbed_ = Grab{i, state_.inv_mass[i]};
+    state_.inv_mass[i] = 0.0f;
+    state_.x[i] = target;
+    state_.v[i] = Vec3::Zero();
+  }
+  void release_grab() {
+    if (!grabbed_) return;
+    state_.inv_mass[grabbed_->vertex] = grabbed_->inv_mass;
+    grabbed_.reset();
   }
 
   void frame() {
@@ -122,6 +140,11 @@ class Simulation {
   std::unique_ptr<Stepper> stepper_;
   std::unique_ptr<MetricsRecorder> recorder_;
   std::vector<float> jitter_, penetration_;
+  struct Grab {
+    std::size_t vertex;
+    float inv_mass;  ///< restored on release (a pinned vertex stays pinned)
+  };
+  std::optional<Grab> grabbed_;
   FrameTimes times_;
   long frames_ = 0;
 
@@ -183,6 +206,8 @@ class Viewer {
   render::Aabb bounds_;
   view::OrbitCamera camera_{render::Camera{}};
   std::unique_ptr<render::Renderer> renderer_;
+  std::optional<std::size_t> grab_vertex_;
+  std::optional<float> grab_depth_;  ///< while dragging a vertex: its depth along the view, kept
   bool playing_, quit_ = false, help_ = false;
   float speed_ = 1.0f;  ///< simulated seconds per wall second (slow motion below 1)
   double lag_s_ = 0;    ///< simulated time owed to the wall clock
@@ -291,9 +316,22 @@ class Viewer {
       for (const ImWchar ch : io.InputQueueCharacters)
         if (ch == '?' || ch == 'h') help_ = !help_;
     }
+    if (grab_depth_ && !io.MouseDown[ImGuiMouseButton_Left]) {
+      grab_depth_.reset();
+      sim_->release_grab();
+    }
     if (!io.WantCaptureMouse) {
       const float dx = io.MouseDelta.x, dy = io.MouseDelta.y;
-      if (io.MouseDown[ImGuiMouseButton_Left]) camera_.orbit(dx, dy);
+      const render::Camera c = camera_.camera();
+      const Vec3 forward = (c.target - c.eye).normalized();
+      const Vec3 ray = camera_.ray(io.MousePos.x, io.MousePos.y, io.DisplaySize.x, io.DisplaySize.y);
+      if (io.MouseClicked[ImGuiMouseButton_Left]) {
+        // A press on the cloth grabs its vertex there; anywhere else it starts an orbit.
+        grab_vertex_ = view::pick_point(sim_->state().x, c.eye, ray, kPickRadians);
+        if (grab_vertex_) grab_depth_ = (sim_->state().x[*grab_vertex_] - c.eye).dot(forward);
+      }
+      if (grab_depth_) sim_->grab(*grab_vertex_, c.eye + (*grab_depth_ / ray.dot(forward)) * ray);
+      else if (io.MouseDown[ImGuiMouseButton_Left]) camera_.orbit(dx, dy);
       if (io.MouseDown[ImGuiMouseButton_Right] || io.MouseDown[ImGuiMouseButton_Middle])
         camera_.pan(dx, dy, io.DisplaySize.y);
       if (io.MouseWheel != 0.0f) camera_.zoom(io.MouseWheel);
@@ -366,6 +404,7 @@ class Viewer {
     ImGui::SliderFloat("stretch compliance (m/N)", &s.stretch_compliance, 0.0f, 1e-2f, "%.2e", kLog);
     ImGui::SliderFloat("bend compliance (m/N)", &s.bend_compliance, 0.0f, 1.0f, "%.2e", kLog);
     ImGui::SliderFloat("thickness (m)", &s.contact.thickness, 0.0f, 0.05f, "%.4f");
+    ImGui::SliderInt("PGD iterations", &s.contact.descent_iterations, 1, 100);
     ImGui::SliderFloat3("gravity (m/s^2)", s.gravity.data(), -20.0f, 20.0f, "%.2f");
     std::vector<float>& friction = sim_->friction();
     for (std::size_t k = 0; k < friction.size(); ++k) {
@@ -401,7 +440,7 @@ class Viewer {
     constexpr const char* kShortcuts[][2] = {
         {"space", "play / pause"},       {"right or .", "step one frame"},  {"s", "step one substep"},
         {"r", "reset"},                  {"1 2 3", "baseline / proposed / stable"},
-        {"left drag", "orbit"},          {"right or middle drag", "pan"}, {"wheel", "zoom"},
+        {"left drag", "orbit (on the cloth: pull it)"},          {"right or middle drag", "pan"}, {"wheel", "zoom"},
         {"? or h", "this help"},         {"esc", "quit"}};
     for (const auto& [key, what] : kShortcuts) {
       ImGui::TextUnformatted(key);

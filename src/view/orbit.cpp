@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace drape::view {
@@ -45,6 +46,32 @@ render::Camera OrbitCamera::camera() const {
   c.eye = target_ + distance_ * Vec3(std::cos(pitch_) * std::sin(yaw_), std::sin(pitch_), std::cos(pitch_) * std::cos(yaw_));
   c.fov_degrees = fov_degrees_;
   return c;
+}
+
+Vec3 OrbitCamera::ray(float x, float y, float width, float height) const {
+  const render::Camera c = camera();
+  const Vec3 forward = (c.target - c.eye).normalized();
+  const Vec3 right = forward.cross(c.up).normalized();
+  const Vec3 up = right.cross(forward);
+  const float half = std::tan(0.5f * fov_degrees_ * std::numbers::pi_v<float> / 180.0f);
+  const float aspect = width / std::max(height, 1.0f);
+  const float ndc_x = 2.0f * x / std::max(width, 1.0f) - 1.0f, ndc_y = 1.0f - 2.0f * y / std::max(height, 1.0f);
+  return (forward + ndc_x * half * aspect * right + ndc_y * half * up).normalized();
+}
+
+std::optional<std::size_t> pick_point(std::span<const Vec3> points, const Vec3& eye, const Vec3& direction,
+                                      float tolerance) {
+  std::optional<std::size_t> best;
+  float best_depth = std::numeric_limits<float>::max();
+  const float cos_tolerance = std::cos(tolerance);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Vec3 to = points[i] - eye;
+    const float depth = to.dot(direction), distance = to.norm();
+    if (depth <= 0.0f || depth < cos_tolerance * distance || depth >= best_depth) continue;
+    best = i;
+    best_depth = depth;
+  }
+  return best;
 }
 
 render::Aabb view_bounds(const std::vector<Solid>& solids, std::span<const Vec3> cloth) {

@@ -3,6 +3,8 @@
 // above the horizon), so dragging can never roll it or flip it over the pole.
 #include <drape/render/geometry.hpp>
 
+#include <optional>
+
 namespace drape::view {
 
 class OrbitCamera {
@@ -18,6 +20,9 @@ class OrbitCamera {
   void zoom(float steps);
 
   render::Camera camera() const;
+  /// The unit direction from the eye through the point (x, y) of a viewport width x height, in
+  /// pixels with y down (the mouse's), for the camera() drawn at that viewport's aspect.
+  Vec3 ray(float x, float y, float width, float height) const;
 
  private:
   Vec3 target_;
@@ -27,5 +32,10 @@ class OrbitCamera {
 /// What the viewer frames and lights: the cloth's bounds and those of the bounded solids (planes
 /// extend to wherever one looks, so they count only through the cloth above them).
 render::Aabb view_bounds(const std::vector<Solid>& solids, std::span<const Vec3> cloth);
+
+/// The point nearest the eye of those within `tolerance` radians of the ray from `eye` along the
+/// unit `direction` (an angle, so picking is as easy far as near); none when no point is.
+std::optional<std::size_t> pick_point(std::span<const Vec3> points, const Vec3& eye, const Vec3& direction,
+                                      float tolerance);
 
 }  // namespace drape::view
