@@ -228,6 +228,8 @@ class Viewer {
         sim_ ? std::optional(sim_->stepper().settings().method) : std::nullopt;
     if (method) scene.step.method = *method;
     sim_ = std::make_unique<Simulation>(std::move(scene));
+    grab_vertex_.reset();  // its index was the old cloth's
+    grab_depth_.reset();
     bounds_ = view::view_bounds(sim_->scene().solids, sim_->state().x);
     if (reframe) camera_ = view::OrbitCamera(render::frame_camera(bounds_, aspect()));
     renderer_.reset();  // the next draw uploads the new solids
