@@ -154,12 +154,23 @@ class Simulation {
   }
 };
 
+/// Key presses since the last drawn frame, in order. ImGui 1.86 only samples whether a key is down
+/// once a frame, which loses a quick tap when the frame rate is low (software OpenGL).
+struct KeyQueue {
+  std::vector<int> pressed;
+  static void callback(GLFWwindow* window, int key, int /*scancode*/, int action, int /*mods*/) {
+    if (action == GLFW_PRESS || action == GLFW_REPEAT)
+      static_cast<KeyQueue*>(glfwGetWindowUserPointer(window))->pressed.push_back(key);
+  }
+};
+
 class Viewer {
  public:
   /// `overrides` apply to the scene file and its reloads, not to other files opened.
-  Viewer(GLFWwindow* window, io::Scene scene, std::vector<std::string> overrides,
+  Viewer(GLFWwindow* window, KeyQueue& keys, io::Scene scene, std::vector<std::string> overrides,
          std::deque<view::ScriptCommand> script)
-      : window_(window), overrides_(std::move(overrides)), script_(std::move(script)), playing_(script_.empty()) {
+      : window_(window), keys_(keys), overrides_(std::move(overrides)), script_(std::move(script)),
+        playing_(script_.empty()) {
     open(std::move(scene), true);
   }
 
@@ -194,8 +205,16 @@ class Viewer {
 
  private:
   GLFWwindow* window_;
+  KeyQueue& keys_;
   std::vector<std::string> overrides_;
   std::unique_ptr<Simulation> sim_;
+  /// Side by side: the same scene with another response, stepped with sim_ and drawn beside it
+  /// (shifted by twin_offset_, solids and all; it simulates where sim_ does).
+  std::unique_ptr<Simulation> twin_;
+  ResponseMethod twin_method_ = ResponseMethod::Baseline;
+  Vec3 twin_offset_ = Vec3::Zero();
+  std::vector<Vec3> both_x_;            ///< scratch: the two cloths' positions, drawn as one mesh
+  std::vector<Triangle> both_triangles_;
   std::filesystem::path file_;            ///< the scene file shown, watched for changes (empty: built-in)
   std::filesystem::file_time_type file_time_;
   Clock::time_point last_check_;
@@ -221,6 +240,86 @@ class Viewer {
 
   void set_method(ResponseMethod m) { sim_->stepper().settings().method = m; }
 
+  /// Starts or stops the side-by-side twin; both then start over together, framed.
+  void set_side_by_side(bool on) {
+    twin_.reset();
+    renderer_.reset();  // the solids are drawn once or twice
+    sim_->reset();
+    if (!on) {
+      camera_ = view::OrbitCamera(render::frame_camera(bounds_, aspect()));
+      return;
+    }
+    twin_ = std::make_unique<Simulation>(sim_->scene());
+    // Beside the scene, along a direction that stays in every plane, so that both sheets lie on
+    // the drawn ground or incline.
+    Vec3 d = Vec3::UnitX();
+    for (const Solid& solid : sim_->scene().solids)
+      if (const auto* plane = std::get_if<Plane>(&solid.shape.geometry)) {
+        const Vec3 n = solid.shape.transform.direction_to_world(plane->normal);
+        if (std::abs(d.dot(n)) <= 0.1f) continue;
+        const Vec3 across = n.cross(Vec3::UnitY());
+        d = across.squaredNorm() > 1e-6f ? across.normalized() : Vec3::UnitX();
+      }
+    const Vec3 size = bounds_.max - bounds_.min;
+    twin_offset_ = 1.2f * size.cwiseAbs().dot(d.cwiseAbs()) * d;
+    camera_ = view::OrbitCamera(render::frame_camera(shown_region(), aspect()));
+    const std::size_t n = sim_->state().size();
+    both_triangles_ = sim_->topology().triangles;
+    for (const Triangle& t : sim_->topology().triangles)
+      both_triangles_.push_back({t[0] + static_cast<Index>(n), t[1] + static_cast<Index>(n), t[2] + static_cast<Index>(n)});
+  }
+
+  /// The twin follows every live setting but the response.
+  void sync_twin() {
+    if (!twin_) return;
+    twin_->stepper().settings() = sim_->stepper().settings();
+    twin_->stepper().settings().method = twin_method_;
+    for (std::size_t k = 0; k < sim_->friction().size(); ++k) twin_->stepper().set_friction(k, sim_->friction()[k]);
+  }
+  void frame() {
+    sync_twin();
+    sim_->frame();
+    if (twin_) twin_->frame();
+  }
+  void substep() {
+    sync_twin();
+    sim_->substep();
+    if (twin_) twin_->substep();
+  }
+  void reset() {
+    sim_->reset();
+    if (twin_) twin_->reset();
+  }
+
+  /// What is drawn of the cloth: sim_'s, or both side by side.
+  render::ClothView cloth_view() {
+    if (!twin_) return {sim_->state().x, sim_->topology().triangles};
+    both_x_ = sim_->state().x;
+    for (const Vec3& x : twin_->state().x) both_x_.push_back(x + twin_offset_);
+    return {both_x_, both_triangles_};
+  }
+
+  /// The region shown: the scene, or the scene and its shifted twin.
+  render::Aabb shown_region() const {
+    render::Aabb region = bounds_;
+    if (twin_) region.extend(render::Aabb{bounds_.min + twin_offset_, bounds_.max + twin_offset_});
+    return region;
+  }
+
+  /// The solids as drawn, twice side by side (the ground once, over both).
+  void upload_solids() {
+    const render::Aabb region = shown_region();
+    std::vector<render::DrawMesh> meshes = render::scene_meshes(sim_->stepper().solids(), region);
+    if (twin_)
+      for (std::size_t k = 0, count = meshes.size(); k < count; ++k)
+        if (!meshes[k].gridded) {
+          render::DrawMesh copy = meshes[k];
+          for (Vec3& p : copy.positions) p += twin_offset_;
+          meshes.push_back(std::move(copy));
+        }
+    renderer_->set_scene(meshes, region);
+  }
+
   /// Simulates `scene` from its start, with the response chosen now; `reframe` points the camera at
   /// it (a different scene rather than a reload of this one).
   void open(io::Scene scene, bool reframe) {
@@ -228,6 +327,7 @@ class Viewer {
         sim_ ? std::optional(sim_->stepper().settings().method) : std::nullopt;
     if (method) scene.step.method = *method;
     sim_ = std::make_unique<Simulation>(std::move(scene));
+    twin_.reset();
     grab_vertex_.reset();  // its index was the old cloth's
     grab_depth_.reset();
     bounds_ = view::view_bounds(sim_->scene().solids, sim_->state().x);
@@ -272,7 +372,7 @@ class Viewer {
   /// shows the scripted run as it goes.
   void run_script() {
     if (script_frames_left_ > 0) {
-      sim_->frame();
+      frame();
       if (--script_frames_left_ == 0) script_.pop_front();
       return;
     }
@@ -289,8 +389,7 @@ class Viewer {
   void screenshot(const std::filesystem::path& file) {
     ensure_renderer();
     if (!renderer_) throw std::runtime_error("screenshot " + file.string() + ": the window has no size");
-    const render::ClothView cloth{sim_->state().x, sim_->topology().triangles};
-    render::write_png(file, renderer_->render(cloth, camera_.camera()));
+    render::write_png(file, renderer_->render(cloth_view(), camera_.camera()));
   }
 
   /// Real time: whole frames of dt while the simulation lags the wall clock (scaled by speed_).
@@ -298,7 +397,7 @@ class Viewer {
     lag_s_ += speed_ * wall_dt;
     const double dt = sim_->stepper().settings().dt;
     for (int n = 0; lag_s_ >= dt && n < kMaxFramesPerDraw; ++n) {
-      sim_->frame();
+      frame();
       lag_s_ -= dt;
     }
     if (lag_s_ >= dt) lag_s_ = 0;  // too slow for real time: run behind rather than catch up
@@ -307,17 +406,23 @@ class Viewer {
   void handle_input() {
     const ImGuiIO& io = ImGui::GetIO();
     if (!io.WantCaptureKeyboard) {
-      if (ImGui::IsKeyPressed(GLFW_KEY_SPACE, false)) playing_ = !playing_;
-      if (ImGui::IsKeyPressed(GLFW_KEY_RIGHT) || ImGui::IsKeyPressed(GLFW_KEY_PERIOD)) step_frame();
-      if (ImGui::IsKeyPressed(GLFW_KEY_S)) step_substep();
-      if (ImGui::IsKeyPressed(GLFW_KEY_R, false)) sim_->reset();
-      if (ImGui::IsKeyPressed(GLFW_KEY_1, false)) set_method(ResponseMethod::Baseline);
-      if (ImGui::IsKeyPressed(GLFW_KEY_2, false)) set_method(ResponseMethod::Proposed);
-      if (ImGui::IsKeyPressed(GLFW_KEY_3, false)) set_method(ResponseMethod::Stable);
-      if (ImGui::IsKeyPressed(GLFW_KEY_ESCAPE, false)) quit_ = true;
+      for (const int key : keys_.pressed) switch (key) {
+          case GLFW_KEY_SPACE: playing_ = !playing_; break;
+          case GLFW_KEY_RIGHT:
+          case GLFW_KEY_PERIOD: step_frame(); break;
+          case GLFW_KEY_S: step_substep(); break;
+          case GLFW_KEY_R: reset(); break;
+          case GLFW_KEY_B: set_side_by_side(!twin_); break;
+          case GLFW_KEY_1: set_method(ResponseMethod::Baseline); break;
+          case GLFW_KEY_2: set_method(ResponseMethod::Proposed); break;
+          case GLFW_KEY_3: set_method(ResponseMethod::Stable); break;
+          case GLFW_KEY_ESCAPE: quit_ = true; break;
+          default: break;
+        }
       for (const ImWchar ch : io.InputQueueCharacters)
         if (ch == '?' || ch == 'h') help_ = !help_;
     }
+    keys_.pressed.clear();
     if (grab_depth_ && !io.MouseDown[ImGuiMouseButton_Left]) {
       grab_depth_.reset();
       sim_->release_grab();
@@ -342,11 +447,11 @@ class Viewer {
 
   void step_frame() {
     playing_ = false;
-    sim_->frame();
+    frame();
   }
   void step_substep() {
     playing_ = false;
-    sim_->substep();
+    substep();
   }
 
   /// A renderer of the framebuffer's size (the renderer's viewport is fixed: a resize makes a new one).
@@ -359,15 +464,15 @@ class Viewer {
     }
     if (!renderer_ || renderer_->width() != w || renderer_->height() != h) {
       renderer_ = std::make_unique<render::Renderer>(w, h);
-      renderer_->set_scene(render::scene_meshes(sim_->stepper().solids(), bounds_), bounds_);
+      upload_solids();
     } else if (sim_->solids_move()) {
-      renderer_->set_scene(render::scene_meshes(sim_->stepper().solids(), bounds_), bounds_);
+      upload_solids();
     }
   }
 
   void draw() {
     ensure_renderer();
-    if (renderer_) renderer_->draw({sim_->state().x, sim_->topology().triangles}, camera_.camera());
+    if (renderer_) renderer_->draw(cloth_view(), camera_.camera());
     panel();
     if (help_) help();
     ImGui::Render();
@@ -389,7 +494,7 @@ class Viewer {
     ImGui::SameLine();
     if (ImGui::Button("Step substep")) step_substep();
     ImGui::SameLine();
-    if (ImGui::Button("Reset")) sim_->reset();
+    if (ImGui::Button("Reset")) reset();
     ImGui::SliderFloat("speed", &speed_, 0.05f, 1.0f, "%.2f x real time");
 
     ImGui::Separator();
@@ -400,6 +505,13 @@ class Viewer {
       ImGui::SameLine();
     }
     ImGui::Text("(1, 2, 3)");
+    bool side_by_side = twin_ != nullptr;
+    if (ImGui::Checkbox("side by side with (b)", &side_by_side)) set_side_by_side(side_by_side);
+    for (const ResponseMethod m : all_response_methods()) {
+      ImGui::SameLine();
+      const std::string name = std::string(to_string(m)) + "##twin";
+      if (ImGui::RadioButton(name.c_str(), twin_method_ == m)) twin_method_ = m;
+    }
     ImGui::SliderInt("substeps", &s.substeps, 1, 50);
     ImGui::SliderInt("iterations", &s.iterations, 1, 50);
     constexpr ImGuiSliderFlags kLog = ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat;
@@ -441,7 +553,7 @@ class Viewer {
     ImGui::Begin("shortcuts", &help_, ImGuiWindowFlags_AlwaysAutoResize);
     constexpr const char* kShortcuts[][2] = {
         {"space", "play / pause"},       {"right or .", "step one frame"},  {"s", "step one substep"},
-        {"r", "reset"},                  {"1 2 3", "baseline / proposed / stable"},
+        {"r", "reset"},                  {"b", "side by side with another response"},                  {"1 2 3", "baseline / proposed / stable"},
         {"left drag", "orbit (on the cloth: pull it)"},          {"right or middle drag", "pan"}, {"wheel", "zoom"},
         {"? or h", "this help"},         {"esc", "quit"}};
     for (const auto& [key, what] : kShortcuts) {
@@ -497,6 +609,10 @@ int view_command(const ViewArgs& a) {
   glfwMakeContextCurrent(window);
   glfwSwapInterval(script.empty() ? 1 : 0);  // a script runs as fast as it can
 
+  // Before ImGui's backend installs its callbacks, which then chain to this one.
+  KeyQueue keys;
+  glfwSetWindowUserPointer(window, &keys);
+  glfwSetKeyCallback(window, KeyQueue::callback);
   IMGUI_CHECKVERSION();
   ImGui::CreateContext();
   ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini left in the user's folder
@@ -504,7 +620,7 @@ int view_command(const ViewArgs& a) {
   ImGui_ImplOpenGL3_Init("#version 330 core");
   int code = kExitSuccess;
   try {
-    Viewer viewer(window, std::move(scene), a.overrides, std::move(script));  // GL objects die before the context
+    Viewer viewer(window, keys, std::move(scene), a.overrides, std::move(script));  // GL objects die before the context
     code = viewer.run();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "drape view: %s\n", e.what());
