@@ -47,8 +47,8 @@ double changed_share(const drape::render::Image& a, const drape::render::Image& 
 
 TEST(ViewScript, ParsesEveryCommandAndSkipsCommentsAndBlankLines) {
   const auto commands = drape::view::parse_script(
-      "# a test\n\nstep 20\nmethod baseline\n  screenshot a.png\nquit\n", "s.txt");
-  ASSERT_EQ(commands.size(), 4u);
+      "# a test\n\nstep 20\nmethod baseline\n  screenshot a.png\nquit\nside stable\nside off\n", "s.txt");
+  ASSERT_EQ(commands.size(), 6u);
   EXPECT_EQ(commands[0].kind, ScriptCommand::Kind::Step);
   EXPECT_EQ(commands[0].frames, 20);
   EXPECT_EQ(commands[1].kind, ScriptCommand::Kind::Method);
@@ -56,6 +56,10 @@ TEST(ViewScript, ParsesEveryCommandAndSkipsCommentsAndBlankLines) {
   EXPECT_EQ(commands[2].kind, ScriptCommand::Kind::Screenshot);
   EXPECT_EQ(commands[2].file, fs::path("a.png"));
   EXPECT_EQ(commands[3].kind, ScriptCommand::Kind::Quit);
+  EXPECT_EQ(commands[4].kind, ScriptCommand::Kind::Side);
+  EXPECT_TRUE(commands[4].side_by_side);
+  EXPECT_EQ(commands[4].method, drape::ResponseMethod::Stable);
+  EXPECT_FALSE(commands[5].side_by_side);
 }
 
 TEST(ViewScript, RefusesBadLinesNamingFileAndLine) {
@@ -71,6 +75,7 @@ TEST(ViewScript, RefusesBadLinesNamingFileAndLine) {
   EXPECT_NE(message("step 3x").find("s.txt:1:"), std::string::npos);
   EXPECT_NE(message("method sideways").find("unknown method 'sideways'"), std::string::npos);
   EXPECT_NE(message("screenshot").find("needs a file name"), std::string::npos);
+  EXPECT_NE(message("side sideways").find("side needs a method"), std::string::npos);
   EXPECT_NE(message("jump 3").find("unknown command 'jump'"), std::string::npos);
   EXPECT_NE(message("quit now").find("s.txt:1:"), std::string::npos);
 }
@@ -109,9 +114,10 @@ TEST_F(View, RefusesABadScriptBeforeOpeningAWindow) {
 TEST_F(View, ScriptedRunUnderXvfbTakesScreenshotsThatShowTheClothMoving) {
   ASSERT_EQ(std::system("command -v xvfb-run > /dev/null 2>&1"), 0)
       << "xvfb-run is missing: the viewer test needs a virtual X server (scripts/setup.sh installs xvfb and xauth)";
-  const fs::path first = dir_ / "first.png", second = dir_ / "second.png";
+  const fs::path first = dir_ / "first.png", second = dir_ / "second.png", both = dir_ / "both.png";
   const fs::path script = write("script.txt", "step 20\nscreenshot " + first.string() +
                                                   "\nmethod baseline\nstep 20\nscreenshot " + second.string() +
+                                                  "\nside proposed\nstep 5\nscreenshot " + both.string() +
                                                   "\nquit\n");
   const drape_test::Result r = drape_test::run_drape_env(
       "xvfb-run -a -s '-screen 0 1024x768x24'",
@@ -130,6 +136,10 @@ TEST_F(View, ScriptedRunUnderXvfbTakesScreenshotsThatShowTheClothMoving) {
   EXPECT_GT(cloth_share(b), 0.05);
   EXPECT_LT(cloth_share(b), 0.9);
   EXPECT_GT(changed_share(a, b), 0.01) << "the sheet fell 20 frames between the screenshots";
+  // Side by side: two sheets in a picture framed on both, each smaller than the one alone.
+  const drape::render::Image c = drape::render::read_png(both);
+  EXPECT_GT(cloth_share(c), 0.03);
+  EXPECT_GT(changed_share(a, c), 0.01);
 }
 
 TEST(ViewCamera, TheRayThroughTheCentreHitsTheTargetAndPickingFindsTheNearestPointOnIt) {

@@ -380,6 +380,10 @@ class Viewer {
     switch (c.kind) {
       case view::ScriptCommand::Kind::Step: script_frames_left_ = c.frames; return;  // popped when done
       case view::ScriptCommand::Kind::Method: set_method(c.method); break;
+      case view::ScriptCommand::Kind::Side:
+        twin_method_ = c.method;
+        set_side_by_side(c.side_by_side);
+        break;
       case view::ScriptCommand::Kind::Screenshot: screenshot(c.file); break;
       case view::ScriptCommand::Kind::Quit: quit_ = true; break;
     }
@@ -643,7 +647,7 @@ void add_view_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--set", args->overrides, "Override a scene field: KEY=VALUE (dotted path), repeatable");
   cmd->add_option("--method,-m", args->method, "Contact response to start with: baseline, proposed or stable");
   cmd->add_option("--script", args->script,
-                  "Commands, one a line: step N, method NAME, screenshot FILE.png, quit (drives the viewer)");
+                  "Commands, one a line: step N, method NAME, side NAME|off, screenshot FILE.png, quit (drives the viewer)");
   cmd->add_option("--width", args->width, "Window width in pixels")->check(CLI::Range(64, 8192));
   cmd->add_option("--height", args->height, "Window height in pixels")->check(CLI::Range(64, 8192));
   cmd->final_callback([args, &exit_code] { exit_code = view_command(*args); });

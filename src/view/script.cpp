@@ -35,6 +35,14 @@ std::vector<ScriptCommand> parse_script(const std::string& text, const std::stri
       const std::optional<ResponseMethod> m = parse_response_method(argument);
       if (!m) fail("unknown method '" + argument + "' (baseline, proposed or stable)");
       c.method = *m;
+    } else if (verb == "side") {
+      c.kind = ScriptCommand::Kind::Side;
+      c.side_by_side = argument != "off";
+      if (c.side_by_side) {
+        const std::optional<ResponseMethod> m = parse_response_method(argument);
+        if (!m) fail("side needs a method (baseline, proposed or stable) or off, not '" + argument + "'");
+        c.method = *m;
+      }
     } else if (verb == "screenshot") {
       c.kind = ScriptCommand::Kind::Screenshot;
       if (argument.empty()) fail("screenshot needs a file name");
@@ -43,7 +51,7 @@ std::vector<ScriptCommand> parse_script(const std::string& text, const std::stri
       if (!argument.empty()) fail("quit takes no argument");
       c.kind = ScriptCommand::Kind::Quit;
     } else {
-      fail("unknown command '" + verb + "' (step N, method NAME, screenshot FILE, quit)");
+      fail("unknown command '" + verb + "' (step N, method NAME, side NAME|off, screenshot FILE, quit)");
     }
     commands.push_back(std::move(c));
   }

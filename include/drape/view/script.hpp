@@ -3,6 +3,7 @@
 // can drive the viewer without a person at the mouse.
 //   step N             advance N frames (the simulation runs only as the script says while it lasts)
 //   method NAME        switch the contact response (baseline, proposed, stable)
+//   side NAME | off    run a second sheet beside the first with response NAME, or stop it
 //   screenshot FILE    write the scene as drawn now to a PNG file
 //   quit               close the viewer (exit 0)
 // Blank lines and lines starting with '#' are skipped.
@@ -22,9 +23,10 @@ class ScriptError : public std::runtime_error {
 };
 
 struct ScriptCommand {
-  enum class Kind { Step, Method, Screenshot, Quit } kind = Kind::Quit;
+  enum class Kind { Step, Method, Side, Screenshot, Quit } kind = Kind::Quit;
   int frames = 0;                       ///< Step
-  ResponseMethod method = ResponseMethod::Proposed;  ///< Method
+  ResponseMethod method = ResponseMethod::Proposed;  ///< Method, Side
+  bool side_by_side = false;            ///< Side: on (with `method`) or off
   std::filesystem::path file;           ///< Screenshot
 };
 
