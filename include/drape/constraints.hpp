@@ -26,6 +26,14 @@ inline void project_distance(const DistanceConstraint& c, std::span<Vec3> p, std
   p[c.b] -= wb * dlambda * n;
 }
 
+/// The largest strain |length / rest - 1| of a group at positions x (METRICS.md max_strain), and
+/// the first vertex of the constraint that has it.
+struct StrainPeak {
+  float strain = 0.0f;
+  Index vertex = 0;
+};
+StrainPeak max_strain(const ConstraintGroup& group, std::span<const Vec3> x);
+
 /// Projects a whole group once, colour after colour; each colour in parallel (deterministic: the
 /// constraints of one colour touch disjoint vertices). `lambda` holds one multiplier per constraint.
 void project_group(const ConstraintGroup& group, std::span<Vec3> p, std::span<const float> inv_mass,

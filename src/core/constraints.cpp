@@ -3,7 +3,19 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <cmath>
+
 namespace drape {
+
+StrainPeak max_strain(const ConstraintGroup& group, std::span<const Vec3> x) {
+  StrainPeak peak;
+  for (const DistanceConstraint& c : group.constraints) {
+    if (c.rest <= 0.0f) continue;
+    const float strain = std::abs((x[c.a] - x[c.b]).norm() / c.rest - 1.0f);
+    if (strain > peak.strain) peak = {strain, c.a};
+  }
+  return peak;
+}
 
 void project_group(const ConstraintGroup& group, std::span<Vec3> p, std::span<const float> inv_mass,
                    float compliance, float dt_s, std::span<float> lambda) {

@@ -3,18 +3,29 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <array>
+
 namespace drape {
 namespace {
 
-template <std::size_t K, class Shape>
-void reevaluate(const Shape& shape, const std::vector<std::array<Index, K>>& elements, std::span<const Vec3> p,
-                float thickness, Contact* slots) {
+/// The vertices as one-corner elements, so they share the faces' and edges' code.
+struct VertexList {
+  std::size_t count;
+  std::size_t size() const { return count; }
+  std::array<Index, 1> operator[](std::size_t i) const { return {static_cast<Index>(i)}; }
+};
+
+template <class Elements, class Shape>
+void reevaluate(const Shape& shape, const Elements& elements, std::span<const Vec3> p, float thickness,
+                Contact* slots) {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, elements.size(), 1024), [&](const auto& range) {
     for (std::size_t e = range.begin(); e != range.end(); ++e) {
       Contact& c = slots[e];
       if (!c.found) continue;
       c.point = Vec3::Zero();
-      for (std::size_t k = 0; k < K; ++k) c.point += c.weights[static_cast<Eigen::Index>(k)] * p[elements[e][k]];
+      const auto corners = elements[e];
+      for (std::size_t k = 0; k < corners.size(); ++k)
+        c.point += c.weights[static_cast<Eigen::Index>(k)] * p[corners[k]];
       const SdfSample s = shape.sample(c.point);
       c.depth = thickness - s.phi;
       c.normal = s.grad;
@@ -34,18 +45,7 @@ void reevaluate_contacts(const ClothTopology& topology, std::span<const Vec3> p,
     solids[s].shape.visit([&](const auto& shape) {
       if (nf > 0) reevaluate(shape, topology.triangles, p, thickness, contacts.faces.data() + s * nf);
       if (ne > 0) reevaluate(shape, topology.edges, p, thickness, contacts.edges.data() + s * ne);
-      if (nv > 0) {
-        Contact* slots = contacts.vertices.data() + s * nv;
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 2048), [&](const auto& range) {
-          for (std::size_t i = range.begin(); i != range.end(); ++i) {
-            if (!slots[i].found) continue;
-            const SdfSample sample = shape.sample(p[i]);
-            slots[i].point = p[i];
-            slots[i].depth = thickness - sample.phi;
-            slots[i].normal = sample.grad;
-          }
-        });
-      }
+      if (nv > 0) reevaluate(shape, VertexList{nv}, p, thickness, contacts.vertices.data() + s * nv);
     });
   }
 }

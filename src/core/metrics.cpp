@@ -1,5 +1,7 @@
 #include <drape/metrics.hpp>
 
+#include <drape/constraints.hpp>
+
 #include <algorithm>
 #include <cmath>
 
@@ -77,13 +79,7 @@ SubstepMetrics MetricsRecorder::record(double t, const ClothState& state, std::s
   if (contact_pairs > 0) row.contact_normal_rms = static_cast<float>(std::sqrt(contact_dphi_sq / static_cast<double>(contact_pairs)));
   if (after_landing) acc_.max_penetration = std::max(acc_.max_penetration, row.penetration);
 
-  if (in_window) {
-    for (const DistanceConstraint& c : topology_.stretch.constraints) {
-      if (c.rest <= 0.0f) continue;
-      const float strain = std::abs((state.x[c.a] - state.x[c.b]).norm() / c.rest - 1.0f);
-      acc_.max_strain = std::max(acc_.max_strain, strain);
-    }
-  }
+  if (in_window) acc_.max_strain = std::max(acc_.max_strain, max_strain(topology_.stretch, state.x).strain);
   if (config_.slide_direction && n > 0) {
     centroid /= static_cast<float>(n);
     row.downhill = (centroid - acc_.centroid0).dot(*config_.slide_direction);

@@ -115,16 +115,7 @@ void StateGuard::check(const ClothState& s, int frame, float dt, const std::stri
     what << "a vertex moves at " << top_speed << " m/s, faster than guards.max_speed (" << guards_.max_speed << " m/s),";
     fail(fastest, what.str(), "try more substeps or a smaller time step (or raise guards.max_speed)");
   }
-  float strain = 0.0f;
-  std::size_t strained = 0;
-  for (const DistanceConstraint& c : topology_.stretch.constraints) {
-    if (c.rest <= 0.0f) continue;
-    const float e = std::abs((s.x[c.a] - s.x[c.b]).norm() / c.rest - 1.0f);
-    if (e > strain) {
-      strain = e;
-      strained = c.a;
-    }
-  }
+  const auto [strain, strained] = max_strain(topology_.stretch, s.x);
   strain_growth = strain > guards_.max_strain && strain > last_strain ? strain_growth + 1 : 0;
   last_strain = strain;
   if (strain_growth >= kStrainGrowthFrames) {
