@@ -155,9 +155,9 @@ TEST(FindContacts, FaceContactWithAllCornersOutside) {
   SearchStats stats;
   find_contacts(topo, mesh.positions, solids, ContactSettings{}, set, stats);
   ASSERT_EQ(set.faces.size(), 1u);
-  EXPECT_TRUE(set.faces[0].active());
-  EXPECT_NEAR(set.faces[0].depth, 0.002f + 0.01f, 1e-5f);
-  for (const Contact& c : set.vertices) EXPECT_FALSE(c.active());
+  ASSERT_NE(set.faces.active(0), nullptr);
+  EXPECT_NEAR(set.faces.active(0)->depth, 0.002f + 0.01f, 1e-5f);
+  for (std::size_t i = 0; i < set.vertices.size(); ++i) EXPECT_EQ(set.vertices.active(i), nullptr);
 }
 
 TEST(FindContacts, CullingKeepsEveryContact) {
@@ -175,6 +175,6 @@ TEST(FindContacts, CullingKeepsEveryContact) {
     const Triangle& t = topo.triangles[f];
     const SurfacePoint p = deepest_point_on_triangle(solids[0].shape, mesh.positions[t[0]], mesh.positions[t[1]],
                                                      mesh.positions[t[2]], ContactSettings{});
-    EXPECT_EQ(set.faces[f].active(), p.sdf.phi < 0.002f) << "face " << f;
+    EXPECT_EQ(set.faces.active(f) != nullptr, p.sdf.phi < 0.002f) << "face " << f;
   }
 }

@@ -2,7 +2,9 @@
 // Contact detection on faces, edges and vertices (paper Sec. 3; Macklin et al. 2020, "Local
 // Optimization for Robust Signed Distance Field Collision").
 //
-// Per element: bounding-sphere culling, then the deepest point of the element in the solid,
+// Per element: bounding-sphere culling, with spheres centred on the corners (radius: the corner's
+// longest edge), so the vertices' own samples decide it and culling costs no sample of its own
+// (phi is 1-Lipschitz: no point of the sphere is deeper than phi(centre) - radius), then the deepest point of the element in the solid,
 //   closed form where the solid has one (plane: lowest corner; sphere: closest point to the centre),
 //   projected gradient descent x_{i+1} = P(x_i - alpha grad phi(x_i)) otherwise.
 // The descent never increases phi: a step that would is halved (backtracking) until it does not,
@@ -10,6 +12,7 @@
 #include <drape/cloth.hpp>
 #include <drape/sdf.hpp>
 
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -56,20 +59,39 @@ struct Contact {
   Vec3 weights = Vec3::Zero();  ///< barycentric weights of the contact point over the element's corners
   Vec3 normal = Vec3::UnitY();  ///< grad phi at the contact point
   float depth = 0.0f;           ///< -C = thickness - phi(p); the constraint is violated when > 0
-  bool found = false;           ///< the element came within thickness + margin of the solid
-  bool active() const { return found && depth > 0.0f; }
+  bool active() const { return depth > 0.0f; }
   Vec3 point = Vec3::Zero();    ///< the contact point p (world): where the solid's surface velocity is taken
 };
 
-/// The result of one search: a slot per (solid, element), slot = solid * element_count + element.
+/// The contacts of one kind of element against every solid, slot = solid * element_count + element.
+/// Most elements are culled: they cost one byte of `found`, and their Contact is left unwritten
+/// (the search writes and the response reads only the contacts found).
+struct ContactSlots {
+  std::vector<std::uint8_t> found;  ///< 1 where the element came within thickness + margin of the solid
+  std::vector<Contact> contacts;    ///< valid only where found
+  std::size_t size() const { return found.size(); }
+  void resize(std::size_t n) {
+    found.resize(n);
+    contacts.resize(n);
+  }
+  /// The contact of a slot, or nullptr when the element was not found.
+  const Contact* get(std::size_t slot) const { return found[slot] ? &contacts[slot] : nullptr; }
+  const Contact* active(std::size_t slot) const {
+    const Contact* c = get(slot);
+    return c && c->active() ? c : nullptr;
+  }
+};
+
+/// The result of one search.
 struct ContactSet {
-  std::vector<Contact> faces, edges, vertices;
+  ContactSlots faces, edges, vertices;
   std::size_t solid_count = 0;
+  std::vector<float> vertex_phi;  ///< scratch of the search: phi of each vertex against the solid searched last
 };
 
 struct SearchStats {
   std::size_t elements = 0;    ///< element-solid pairs considered
-  std::size_t culled = 0;      ///< rejected by the bounding sphere
+  std::size_t culled = 0;      ///< rejected by the bounding spheres
   std::size_t searched = 0;    ///< deepest point computed
   std::size_t in_contact = 0;  ///< with phi(p) < thickness
   std::size_t descent_iterations = 0;  ///< summed over searched elements

@@ -10,7 +10,9 @@
 #include <drape/math.hpp>
 #include <drape/motion.hpp>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <utility>
@@ -59,13 +61,74 @@ struct Torus {  ///< ring in the local xz plane
   float minor_radius = 0.1f;
 };
 
-SdfSample sample_local(const Plane& s, const Vec3& x);
-SdfSample sample_local(const Sphere& s, const Vec3& x);
-SdfSample sample_local(const Box& s, const Vec3& x);
-SdfSample sample_local(const RoundedBox& s, const Vec3& x);
-SdfSample sample_local(const Capsule& s, const Vec3& x);
-SdfSample sample_local(const Cylinder& s, const Vec3& x);
-SdfSample sample_local(const Torus& s, const Vec3& x);
+// The primitives' formulas are inline: the contact search samples them millions of times per second.
+namespace sdf_detail {
+inline float sign_of(float v) { return v < 0.0f ? -1.0f : 1.0f; }
+/// Unit vector of v, or `fallback` where v has no direction.
+inline Vec3 direction_or(const Vec3& v, const Vec3& fallback) {
+  const float n = v.norm();
+  return n > 0.0f ? Vec3(v / n) : fallback;
+}
+/// Radial unit vector in the local xz plane (axis of revolution y).
+inline Vec3 radial_xz(const Vec3& x) { return direction_or(Vec3(x.x(), 0.0f, x.z()), Vec3::UnitX()); }
+}  // namespace sdf_detail
+
+inline SdfSample sample_local(const Plane& s, const Vec3& x) { return {s.normal.dot(x) - s.offset, s.normal}; }
+
+inline SdfSample sample_local(const Sphere& s, const Vec3& x) {
+  return {x.norm() - s.radius, sdf_detail::direction_or(x, Vec3::UnitY())};
+}
+
+inline SdfSample sample_local(const Box& s, const Vec3& x) {
+  using sdf_detail::sign_of;
+  const Vec3 q = x.cwiseAbs() - s.half_extents;
+  const Vec3 outside = q.cwiseMax(0.0f);
+  const float out_len = outside.norm();
+  if (out_len > 0.0f) {
+    const Vec3 signs(sign_of(x.x()), sign_of(x.y()), sign_of(x.z()));
+    return {out_len, Vec3(outside.cwiseProduct(signs) / out_len)};
+  }
+  // Inside: the nearest face is the axis with the largest (least negative) q.
+  Eigen::Index axis = 0;
+  const float inside = q.maxCoeff(&axis);
+  Vec3 grad = Vec3::Zero();
+  grad[axis] = sign_of(x[axis]);
+  return {inside, grad};
+}
+
+inline SdfSample sample_local(const RoundedBox& s, const Vec3& x) {
+  const float r = std::min(s.radius, s.half_extents.minCoeff());
+  SdfSample inner = sample_local(Box{s.half_extents - Vec3::Constant(r)}, x);
+  return {inner.phi - r, inner.grad};
+}
+
+inline SdfSample sample_local(const Capsule& s, const Vec3& x) {
+  const Vec3 on_axis(0.0f, std::clamp(x.y(), -s.half_length, s.half_length), 0.0f);
+  const Vec3 d = x - on_axis;
+  return {d.norm() - s.radius, sdf_detail::direction_or(d, Vec3::UnitX())};
+}
+
+inline SdfSample sample_local(const Cylinder& s, const Vec3& x) {
+  const Vec3 u = sdf_detail::radial_xz(x);
+  const float dr = std::hypot(x.x(), x.z()) - s.radius;
+  const float dy = std::abs(x.y()) - s.half_height;
+  const Vec3 axial(0.0f, sdf_detail::sign_of(x.y()), 0.0f);
+  if (dr > 0.0f || dy > 0.0f) {
+    const float wr = std::max(dr, 0.0f), wy = std::max(dy, 0.0f);
+    const float len = std::hypot(wr, wy);
+    return {len, Vec3((wr * u + wy * axial) / len)};
+  }
+  return dr > dy ? SdfSample{dr, u} : SdfSample{dy, axial};
+}
+
+inline SdfSample sample_local(const Torus& s, const Vec3& x) {
+  const Vec3 u = sdf_detail::radial_xz(x);
+  const float qr = std::hypot(x.x(), x.z()) - s.major_radius;
+  const float qy = x.y();
+  const float len = std::hypot(qr, qy);
+  const Vec3 grad = len > 0.0f ? Vec3((qr * u + qy * Vec3::UnitY()) / len) : Vec3::UnitY();
+  return {len - s.minor_radius, grad};
+}
 
 struct Shape;
 /// Union of shapes: phi = min over children, grad of the nearest child. Exact outside; inside
@@ -90,14 +153,22 @@ SdfSample sample_local(const LevelSet& s, const Vec3& x);
 using Geometry = std::variant<Plane, Sphere, Box, RoundedBox, Capsule, Cylinder, Torus, Union, LevelSet>;
 
 /// A primitive of known type with its transform: the form the contact kernels are instantiated for.
+/// The transform is expanded once into a rotation matrix, cheaper per sample than the quaternion.
 template <class P>
 struct TypedShape {
+  TypedShape(const P& geometry_, const Transform& transform_)
+      : geometry(geometry_), transform(transform_), rotation(transform_.rotation.toRotationMatrix()),
+        inverse_scale(1.0f / transform_.scale) {}
+
   const P& geometry;
   const Transform& transform;
+  Eigen::Matrix3f rotation;  ///< world from local
+  float inverse_scale;
 
   SdfSample sample(const Vec3& world) const {
-    SdfSample local = sample_local(geometry, transform.to_local(world));
-    return {local.phi * transform.scale, transform.direction_to_world(local.grad)};
+    const Vec3 local_x = inverse_scale * (rotation.transpose() * (world - transform.translation));
+    const SdfSample local = sample_local(geometry, local_x);
+    return {local.phi * transform.scale, rotation * local.grad};
   }
   float phi(const Vec3& world) const { return sample(world).phi; }
 };

@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <array>
+#include <cstdint>
 
 namespace drape {
 namespace {
@@ -17,11 +18,11 @@ struct VertexList {
 
 template <class Elements, class Shape>
 void reevaluate(const Shape& shape, const Elements& elements, std::span<const Vec3> p, float thickness,
-                Contact* slots) {
+                const std::uint8_t* found, Contact* slots) {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, elements.size(), 1024), [&](const auto& range) {
     for (std::size_t e = range.begin(); e != range.end(); ++e) {
+      if (!found[e]) continue;
       Contact& c = slots[e];
-      if (!c.found) continue;
       c.point = Vec3::Zero();
       const auto corners = elements[e];
       for (std::size_t k = 0; k < corners.size(); ++k)
@@ -43,9 +44,12 @@ void reevaluate_contacts(const ClothTopology& topology, std::span<const Vec3> p,
                     nv = contacts.vertices.size() / ns;
   for (std::size_t s = 0; s < ns; ++s) {
     solids[s].shape.visit([&](const auto& shape) {
-      if (nf > 0) reevaluate(shape, topology.triangles, p, thickness, contacts.faces.data() + s * nf);
-      if (ne > 0) reevaluate(shape, topology.edges, p, thickness, contacts.edges.data() + s * ne);
-      if (nv > 0) reevaluate(shape, VertexList{nv}, p, thickness, contacts.vertices.data() + s * nv);
+      if (nf > 0) reevaluate(shape, topology.triangles, p, thickness, contacts.faces.found.data() + s * nf,
+                                contacts.faces.contacts.data() + s * nf);
+      if (ne > 0) reevaluate(shape, topology.edges, p, thickness, contacts.edges.found.data() + s * ne,
+                                contacts.edges.contacts.data() + s * ne);
+      if (nv > 0) reevaluate(shape, VertexList{nv}, p, thickness, contacts.vertices.found.data() + s * nv,
+                                contacts.vertices.contacts.data() + s * nv);
     });
   }
 }

@@ -77,20 +77,20 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
         if (nf > 0) {
           for (std::size_t k = topology.vertex_faces.offsets[i]; k < topology.vertex_faces.offsets[i + 1]; ++k) {
             const Incidence inc = topology.vertex_faces.entries[k];
-            const Contact& c = contacts.faces[s * nf + inc.element];
-            if (c.active()) acc.add(c, topology.triangles[inc.element], inc.corner, inv_mass, solid);
+            if (const Contact* c = contacts.faces.active(s * nf + inc.element))
+              acc.add(*c, topology.triangles[inc.element], inc.corner, inv_mass, solid);
           }
         }
         if (ne > 0) {
           for (std::size_t k = topology.vertex_edges.offsets[i]; k < topology.vertex_edges.offsets[i + 1]; ++k) {
             const Incidence inc = topology.vertex_edges.entries[k];
-            const Contact& c = contacts.edges[s * ne + inc.element];
-            if (c.active()) acc.add(c, topology.edges[inc.element], inc.corner, inv_mass, solid);
+            if (const Contact* c = contacts.edges.active(s * ne + inc.element))
+              acc.add(*c, topology.edges[inc.element], inc.corner, inv_mass, solid);
           }
         }
         if (nv > 0) {
-          const Contact& c = contacts.vertices[s * nv + i];
-          if (c.active()) acc.add(c, std::array<Index, 1>{static_cast<Index>(i)}, 0, inv_mass, solid);
+          if (const Contact* c = contacts.vertices.active(s * nv + i))
+            acc.add(*c, std::array<Index, 1>{static_cast<Index>(i)}, 0, inv_mass, solid);
         }
       }
       VertexCorrection& vc = out[i];

@@ -67,8 +67,11 @@ struct TriangleElement {
   Vec3 a, b, c;
   Vec3 project(const Vec3& q, Vec3& bary) const { return closest_point_on_triangle(q, a, b, c, bary); }
   Vec3 centroid() const { return (a + b + c) / 3.0f; }
-  float bounding_radius(const Vec3& m) const {
-    return std::sqrt(std::max({(a - m).squaredNorm(), (b - m).squaredNorm(), (c - m).squaredNorm()}));
+  /// A lower bound of phi over the triangle from phi at its corners: each corner's sphere of
+  /// radius its longer edge holds the triangle, and phi is 1-Lipschitz.
+  float phi_lower_bound(float phi_a, float phi_b, float phi_c) const {
+    const float ab = (b - a).norm(), bc = (c - b).norm(), ca = (a - c).norm();
+    return std::max({phi_a - std::max(ab, ca), phi_b - std::max(ab, bc), phi_c - std::max(bc, ca)});
   }
   /// The part of a direction that moves within the triangle's plane.
   Vec3 tangential(const Vec3& g) const {
@@ -89,7 +92,9 @@ struct SegmentElement {
     return p;
   }
   Vec3 centroid() const { return 0.5f * (a + b); }
-  float bounding_radius(const Vec3&) const { return 0.5f * (b - a).norm(); }
+  /// A lower bound of phi over the segment: at a point t of the way from a, phi is at least both
+  /// phi_a - t L and phi_b - (1 - t) L, so at least their mean.
+  float phi_lower_bound(float phi_a, float phi_b) const { return 0.5f * (phi_a + phi_b - (b - a).norm()); }
   /// The part of a direction that moves along the segment.
   Vec3 tangential(const Vec3& g) const {
     const Vec3 u = b - a;
@@ -209,21 +214,23 @@ struct LocalStats {
   std::size_t culled = 0, searched = 0, in_contact = 0, iterations = 0;
 };
 
+/// Searches one element whose phi is at least `phi_bound` everywhere (culled when that is beyond
+/// the contact band); returns whether it was found, with its contact in `out`.
 template <class S, class E>
-Contact search_element(const S& shape, const E& element, const ContactSettings& settings, LocalStats& stats) {
-  const Vec3 m = element.centroid();
-  // phi is 1-Lipschitz: no point of the element is closer than phi(m) - radius.
-  if (shape.phi(m) > element.bounding_radius(m) + settings.thickness + settings.margin) {
+bool search_element(const S& shape, const E& element, float phi_bound, const ContactSettings& settings,
+                    LocalStats& stats, Contact& out) {
+  if (phi_bound > settings.thickness + settings.margin) {
     ++stats.culled;
-    return {};
+    return false;
   }
   ++stats.searched;
   const SurfacePoint p = deepest(shape, element, settings);
   stats.iterations += static_cast<std::size_t>(p.iterations);
   const float depth = settings.thickness - p.sdf.phi;
-  if (depth <= -settings.margin) return {};
+  if (depth <= -settings.margin) return false;
   if (depth > 0.0f) ++stats.in_contact;
-  return {p.bary, p.sdf.grad, depth, true, p.point};
+  out = {p.bary, p.sdf.grad, depth, p.point};
+  return true;
 }
 
 struct AtomicStats {
@@ -273,27 +280,40 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
   out.edges.resize(ne * ns);
   out.vertices.resize(nv * ns);
 
+  out.vertex_phi.resize(topology.vertex_count);
+  const std::span<float> phi(out.vertex_phi);
   AtomicStats totals;
   for (std::size_t s = 0; s < ns; ++s) {
     // One dispatch per solid: the loops below are compiled for the concrete primitive type.
     solids[s].shape.visit([&](const auto& shape) {
-      Contact* faces = out.faces.data() + s * nf;
-      parallel_elements(nf, [&](std::size_t f, LocalStats& local) {
-        const Triangle& t = topology.triangles[f];
-        faces[f] = search_element(shape, TriangleElement{x[t[0]], x[t[1]], x[t[2]]}, settings, local);
-      }, totals);
-      Contact* edges = out.edges.data() + s * ne;
-      parallel_elements(ne, [&](std::size_t e, LocalStats& local) {
-        const Edge& ed = topology.edges[e];
-        edges[e] = search_element(shape, SegmentElement{x[ed[0]], x[ed[1]]}, settings, local);
-      }, totals);
-      Contact* vertices = out.vertices.data() + s * nv;
-      parallel_elements(nv, [&](std::size_t i, LocalStats& local) {
+      // Every vertex is sampled once: its own contact, and the bound that culls the elements around it.
+      std::uint8_t* vertex_found = out.vertices.found.data() + s * nv;
+      Contact* vertices = out.vertices.contacts.data() + s * nv;
+      parallel_elements(topology.vertex_count, [&](std::size_t i, LocalStats& local) {
         const SdfSample sdf = shape.sample(x[i]);
+        phi[i] = sdf.phi;
+        if (nv == 0) return;
         const float depth = settings.thickness - sdf.phi;
         ++local.searched;
-        vertices[i] = depth > -settings.margin ? Contact{Vec3::UnitX(), sdf.grad, depth, true, x[i]} : Contact{};
+        vertex_found[i] = depth > -settings.margin;
+        if (vertex_found[i]) vertices[i] = {Vec3::UnitX(), sdf.grad, depth, x[i]};
         if (depth > 0.0f) ++local.in_contact;
+      }, totals);
+      std::uint8_t* face_found = out.faces.found.data() + s * nf;
+      Contact* faces = out.faces.contacts.data() + s * nf;
+      parallel_elements(nf, [&](std::size_t f, LocalStats& local) {
+        const Triangle& t = topology.triangles[f];
+        const TriangleElement element{x[t[0]], x[t[1]], x[t[2]]};
+        face_found[f] = search_element(shape, element, element.phi_lower_bound(phi[t[0]], phi[t[1]], phi[t[2]]),
+                                       settings, local, faces[f]);
+      }, totals);
+      std::uint8_t* edge_found = out.edges.found.data() + s * ne;
+      Contact* edges = out.edges.contacts.data() + s * ne;
+      parallel_elements(ne, [&](std::size_t e, LocalStats& local) {
+        const Edge& ed = topology.edges[e];
+        const SegmentElement element{x[ed[0]], x[ed[1]]};
+        edge_found[e] = search_element(shape, element, element.phi_lower_bound(phi[ed[0]], phi[ed[1]]), settings,
+                                       local, edges[e]);
       }, totals);
     });
   }
