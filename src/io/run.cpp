@@ -32,20 +32,6 @@ double decimal(float v) {
 
 nlohmann::json optional_json(const std::optional<float>& v) { return v ? nlohmann::json(decimal(*v)) : nlohmann::json(); }
 
-nlohmann::json metrics_json(const MetricsSummary& m, double ms_per_frame) {
-  return {{"ms_per_frame", ms_per_frame},
-          {"max_penetration", decimal(m.max_penetration)},
-          {"jitter_rms", optional_json(m.jitter_rms)},
-          {"normal_std", optional_json(m.normal_std)},
-          {"normal_speed_rms", optional_json(m.normal_speed_rms)},
-          {"slide_accel", optional_json(m.slide_accel)},
-          {"slide_accel_expected", optional_json(m.slide_accel_expected)},
-          {"slide_accel_ratio", optional_json(m.slide_accel_ratio)},
-          {"max_strain", decimal(m.max_strain)},
-          {"jitter_samples", m.jitter_samples},
-          {"steady_contact_vertices", m.steady_contact_vertices}};
-}
-
 constexpr std::string_view kCsvHeader = "t,mean_displacement,centre_y,contacts,penetration,contact_normal_rms,downhill\n";
 
 void append_csv_row(std::string& out, const SubstepMetrics& r) {
@@ -68,6 +54,20 @@ std::string frame_name(int frame, MeshFormat format) {
 }
 
 }  // namespace
+
+nlohmann::json metrics_json(const MetricsSummary& m, double ms_per_frame) {
+  return {{"ms_per_frame", ms_per_frame},
+          {"max_penetration", decimal(m.max_penetration)},
+          {"jitter_rms", optional_json(m.jitter_rms)},
+          {"normal_std", optional_json(m.normal_std)},
+          {"normal_speed_rms", optional_json(m.normal_speed_rms)},
+          {"slide_accel", optional_json(m.slide_accel)},
+          {"slide_accel_expected", optional_json(m.slide_accel_expected)},
+          {"slide_accel_ratio", optional_json(m.slide_accel_ratio)},
+          {"max_strain", decimal(m.max_strain)},
+          {"jitter_samples", m.jitter_samples},
+          {"steady_contact_vertices", m.steady_contact_vertices}};
+}
 
 void prepare_output_dir(const fs::path& dir, bool force) {
   std::error_code ec;
@@ -264,7 +264,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpo
     out.checkpoint(c);
   };
 
-  std::vector<double> frame_ms;
+  result.frame_ms.reserve(static_cast<std::size_t>(std::max(0, scene.frames - result.frames)));
   std::vector<SubstepMetrics> rows;
   rows.reserve(static_cast<std::size_t>(scene.step.substeps));
   const double h = scene.step.substep_dt();
@@ -283,9 +283,11 @@ RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpo
       result.response_s += st.response_s;
       add(result.search, st.search);
       ++substep_index;
+      const auto m0 = Clock::now();
       rows.push_back(recorder.record(static_cast<double>(substep_index) * h, state, st.corrected_vertices));
+      result.metrics_s += std::chrono::duration<double>(Clock::now() - m0).count();
     }
-    frame_ms.push_back(1e3 * frame_s);
+    result.frame_ms.push_back(1e3 * frame_s);
     // Checked before anything of this frame is written, so no output ever holds a NaN.
     guard.check(state, frame, scene.step.dt, scene.source);
     output_frame(frame);
@@ -300,8 +302,8 @@ RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpo
   }
 
   result.metrics = recorder.summary();
-  if (!frame_ms.empty()) {
-    std::vector<double> sorted = frame_ms;
+  if (!result.frame_ms.empty()) {
+    std::vector<double> sorted = result.frame_ms;
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
     result.ms_per_frame = sorted[sorted.size() / 2];
   }

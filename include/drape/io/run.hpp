@@ -51,10 +51,16 @@ struct RunResult {
   int threads = 0;
   bool interrupted = false; ///< stopped by RunOptions::stop before the last frame
   double predict_s = 0, constraints_s = 0, search_s = 0, response_s = 0;  ///< summed over the run
+  double metrics_s = 0;                 ///< MetricsRecorder time of this invocation (outside the frame times)
+  std::vector<double> frame_ms;         ///< this invocation's frame wall times, metrics excluded
   SearchStats search;                   ///< summed over the run
   std::vector<SubstepMetrics> substeps; ///< this invocation's rows of metrics.csv, if kept
   nlohmann::json summary;               ///< the content of summary.json
 };
+
+/// The METRICS.md figures of a summary under their METRICS.md names, as summary.json's "metrics"
+/// holds them (empty metrics are null).
+nlohmann::json metrics_json(const MetricsSummary& metrics, double ms_per_frame);
 
 /// The state of an unfinished run after a whole frame: what DIR/checkpoint.bin holds.
 struct Checkpoint {
