@@ -3,11 +3,34 @@
 // A command's callback runs it and stores its exit code in `exit_code`.
 #include <CLI/CLI.hpp>
 
+#include <charconv>
+#include <cmath>
+#include <string>
+#include <system_error>
+#include <type_traits>
+
 namespace drape::cli {
 
 constexpr int kExitSuccess = 0;
 constexpr int kExitFailure = 1;   ///< the work itself failed (e.g. the simulation went non-finite)
 constexpr int kExitBadInput = 2;  ///< bad options, scene, mesh or output directory
+
+/// A number of type T at least (or, if strict, above) `low`. CLI11's own PositiveNumber answers a
+/// typo with the whole range of a double; this says what is expected in one short line.
+template <class T>
+CLI::Validator number_from(T low, bool strict) {
+  const std::string bound = (strict ? "> " : ">= ") + std::to_string(low);
+  const std::string what = std::string(std::is_integral_v<T> ? "an integer " : "a number ") + bound;
+  return CLI::Validator(
+      [low, strict, what](std::string& text) {
+        T value{};
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+        const bool ok = ec == std::errc() && end == text.data() + text.size() && std::isfinite(static_cast<double>(value)) &&
+                        (strict ? value > low : value >= low);
+        return ok ? std::string() : "expected " + what + ", got '" + text + "'";
+      },
+      std::is_integral_v<T> ? "INT" : "NUMBER");
+}
 
 void add_run_command(CLI::App& app, int& exit_code);
 void add_render_command(CLI::App& app, int& exit_code);

@@ -8,15 +8,12 @@
 #include <drape/report/render_run.hpp>
 
 #include <atomic>
-#include <charconv>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <memory>
 #include <optional>
 #include <string>
-#include <system_error>
-#include <type_traits>
 
 namespace drape::cli {
 namespace {
@@ -155,23 +152,6 @@ int run_command(const RunArgs& a) {
 }
 
 }  // namespace
-
-/// A number of type T at least (or, if strict, above) `low`. CLI11's own PositiveNumber answers a
-/// typo with the whole range of a double; this says what is expected in one short line.
-template <class T>
-CLI::Validator number_from(T low, bool strict) {
-  const std::string bound = (strict ? "> " : ">= ") + std::to_string(low);
-  const std::string what = std::string(std::is_integral_v<T> ? "an integer " : "a number ") + bound;
-  return CLI::Validator(
-      [low, strict, what](std::string& text) {
-        T value{};
-        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-        const bool ok = ec == std::errc() && end == text.data() + text.size() && std::isfinite(static_cast<double>(value)) &&
-                        (strict ? value > low : value >= low);
-        return ok ? std::string() : "expected " + what + ", got '" + text + "'";
-      },
-      std::is_integral_v<T> ? "INT" : "NUMBER");
-}
 
 void add_run_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<RunArgs>();
