@@ -114,12 +114,19 @@ if(DRAPE_BUILD_APPS)
   pkg_check_modules(imgui REQUIRED IMPORTED_TARGET imgui)
   add_executable(drape apps/drape/main.cpp apps/drape/run_command.cpp apps/drape/render_command.cpp
                  apps/drape/compare_command.cpp apps/drape/sdf_command.cpp apps/drape/view_command.cpp
-                 apps/drape/progress.cpp)
+                 apps/drape/bench_command.cpp apps/drape/bench.cpp apps/drape/progress.cpp)
+  # drape_bullet (built where Debian's libbullet-dev is found) defines DRAPE_HAVE_BULLET for
+  # `drape bench --vs bullet`; the generator expression links it wherever in this file it is defined.
   target_link_libraries(drape PRIVATE drape_io drape_report drape_view CLI11::CLI11 glfw PkgConfig::imgui
-                        drape_warnings)
-  target_compile_definitions(drape PRIVATE DRAPE_VERSION="${PROJECT_VERSION}")
+                        $<TARGET_NAME_IF_EXISTS:drape_bullet> drape_warnings)
+  # `drape bench --scenes NAME` reads NAME.json from the source tree's scenes/, or the installed ones.
+  target_compile_definitions(drape PRIVATE DRAPE_VERSION="${PROJECT_VERSION}"
+    DRAPE_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes"
+    DRAPE_INSTALLED_SCENES_DIR="${CMAKE_INSTALL_FULL_DATADIR}/drape/scenes")
   set_target_properties(drape PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
   install(TARGETS drape RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  # mesh.json names a mesh the build tree generates, which is not installed.
+  install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/drape/scenes PATTERN mesh.json EXCLUDE)
 endif()
 
 # The closed mesh of scenes/mesh.json, generated at build time (see tools/make_torus_knot.cpp).

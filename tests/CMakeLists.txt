@@ -38,6 +38,7 @@ target_link_libraries(test_report PRIVATE drape_render)
 drape_test(test_level_set test_level_set.cpp)
 drape_test(test_moving test_moving.cpp)
 drape_test(test_robustness test_robustness.cpp)
+drape_test(test_bench test_bench.cpp)
 drape_test(test_view OPENGL test_view.cpp)
 target_link_libraries(test_view PRIVATE drape_view)
 
