@@ -153,22 +153,26 @@ SdfSample sample_local(const LevelSet& s, const Vec3& x);
 using Geometry = std::variant<Plane, Sphere, Box, RoundedBox, Capsule, Cylinder, Torus, Union, LevelSet>;
 
 /// A primitive of known type with its transform: the form the contact kernels are instantiated for.
-/// The transform is expanded once into a rotation matrix, cheaper per sample than the quaternion.
+/// The transform is expanded once into the columns of its rotation matrix, cheaper per sample than
+/// the quaternion; sample() is forced inline because the contact loops call it for every element.
 template <class P>
 struct TypedShape {
   TypedShape(const P& geometry_, const Transform& transform_)
-      : geometry(geometry_), transform(transform_), rotation(transform_.rotation.toRotationMatrix()),
-        inverse_scale(1.0f / transform_.scale) {}
+      : geometry(geometry_), transform(transform_), inverse_scale(1.0f / transform_.scale) {
+    const Eigen::Matrix3f r = transform_.rotation.toRotationMatrix();
+    axes = {r.col(0), r.col(1), r.col(2)};
+  }
 
   const P& geometry;
   const Transform& transform;
-  Eigen::Matrix3f rotation;  ///< world from local
+  std::array<Vec3, 3> axes;  ///< the local axes in world coordinates
   float inverse_scale;
 
-  SdfSample sample(const Vec3& world) const {
-    const Vec3 local_x = inverse_scale * (rotation.transpose() * (world - transform.translation));
+  [[gnu::always_inline]] SdfSample sample(const Vec3& world) const {
+    const Vec3 d = world - transform.translation;
+    const Vec3 local_x = inverse_scale * Vec3(axes[0].dot(d), axes[1].dot(d), axes[2].dot(d));
     const SdfSample local = sample_local(geometry, local_x);
-    return {local.phi * transform.scale, rotation * local.grad};
+    return {local.phi * transform.scale, local.grad.x() * axes[0] + local.grad.y() * axes[1] + local.grad.z() * axes[2]};
   }
   float phi(const Vec3& world) const { return sample(world).phi; }
 };

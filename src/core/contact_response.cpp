@@ -71,6 +71,11 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
                     nv = contacts.vertices.size() / ns;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, out.size(), 1024), [&](const auto& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      VertexCorrection& vc = out[i];
+      if (!contacts.touched[i]) {
+        if (vc.contributions != 0) vc = VertexCorrection{};
+        continue;
+      }
       Accumulator acc;
       for (std::size_t s = 0; s < ns; ++s) {
         const Solid& solid = solids[s];
@@ -93,7 +98,6 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
             acc.add(*c, std::array<Index, 1>{static_cast<Index>(i)}, 0, inv_mass, solid);
         }
       }
-      VertexCorrection& vc = out[i];
       vc.contributions = acc.count;
       if (acc.count == 0) {
         vc.dp = vc.normal = vc.surface_velocity = Vec3::Zero();

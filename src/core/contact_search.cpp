@@ -281,6 +281,11 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
   out.vertices.resize(nv * ns);
 
   out.vertex_phi.resize(topology.vertex_count);
+  out.touched.assign(topology.vertex_count, 0);
+  // Corners of neighbouring elements are marked by several threads: all store the same 1.
+  auto touch = [&](auto&&... corners) {
+    (std::atomic_ref<std::uint8_t>(out.touched[corners]).store(1, std::memory_order_relaxed), ...);
+  };
   const std::span<float> phi(out.vertex_phi);
   AtomicStats totals;
   for (std::size_t s = 0; s < ns; ++s) {
@@ -296,7 +301,10 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
         const float depth = settings.thickness - sdf.phi;
         ++local.searched;
         vertex_found[i] = depth > -settings.margin;
-        if (vertex_found[i]) vertices[i] = {Vec3::UnitX(), sdf.grad, depth, x[i]};
+        if (vertex_found[i]) {
+          vertices[i] = {Vec3::UnitX(), sdf.grad, depth, x[i]};
+          touch(i);
+        }
         if (depth > 0.0f) ++local.in_contact;
       }, totals);
       std::uint8_t* face_found = out.faces.found.data() + s * nf;
@@ -306,6 +314,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
         const TriangleElement element{x[t[0]], x[t[1]], x[t[2]]};
         face_found[f] = search_element(shape, element, element.phi_lower_bound(phi[t[0]], phi[t[1]], phi[t[2]]),
                                        settings, local, faces[f]);
+        if (face_found[f]) touch(t[0], t[1], t[2]);
       }, totals);
       std::uint8_t* edge_found = out.edges.found.data() + s * ne;
       Contact* edges = out.edges.contacts.data() + s * ne;
@@ -314,6 +323,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
         const SegmentElement element{x[ed[0]], x[ed[1]]};
         edge_found[e] = search_element(shape, element, element.phi_lower_bound(phi[ed[0]], phi[ed[1]]), settings,
                                        local, edges[e]);
+        if (edge_found[e]) touch(ed[0], ed[1]);
       }, totals);
     });
   }
