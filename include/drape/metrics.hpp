@@ -82,6 +82,7 @@ class MetricsRecorder {
   Vec3 gravity_;
   MetricsConfig config_;
   Progress acc_;
+  std::vector<SolidSample> nearest_;  ///< scratch of record(): the nearest solid of each vertex
 };
 
 }  // namespace drape

@@ -14,6 +14,7 @@
 #include <array>
 #include <cmath>
 #include <memory>
+#include <span>
 #include <string>
 #include <utility>
 #include <variant>
@@ -220,6 +221,8 @@ struct SolidSample {
   std::size_t solid = 0;
 };
 SolidSample nearest_solid(const std::vector<Solid>& solids, const Vec3& x);
+/// nearest_solid of many points: each solid's type is dispatched once, the points run in parallel.
+void nearest_solids(const std::vector<Solid>& solids, std::span<const Vec3> x, std::span<SolidSample> out);
 
 /// Signed distance to the union of all solids (the METRICS.md phi): min over solids.
 SdfSample sample_solids(const std::vector<Solid>& solids, const Vec3& x);

@@ -44,12 +44,14 @@ SubstepMetrics MetricsRecorder::record(double t, const ClothState& state, std::s
   std::size_t contact_pairs = 0;
   Vec3 centroid = Vec3::Zero();
   if (in_window) ++acc_.window_samples;
+  // The solids as the stepper placed them at this substep: phi in their frames at time t.
+  nearest_.resize(n);
+  nearest_solids(solids_, state.x, nearest_);
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& x = state.x[i];
     displacement += (x - acc_.previous_x[i]).norm();
     centroid += x;
-    // The solids as the stepper placed them at this substep: phi in their frames at time t.
-    const SolidSample nearest = nearest_solid(solids_, x);
+    const SolidSample& nearest = nearest_[i];
     const SdfSample& sdf = nearest.sdf;
     row.penetration = std::max(row.penetration, -sdf.phi);
     const bool in_contact = sdf.phi < band;

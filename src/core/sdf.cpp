@@ -1,5 +1,8 @@
 #include <drape/sdf.hpp>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -30,6 +33,21 @@ SolidSample nearest_solid(const std::vector<Solid>& solids, const Vec3& x) {
     if (c.phi < best.sdf.phi) best = {c, k};
   }
   return best;
+}
+
+void nearest_solids(const std::vector<Solid>& solids, std::span<const Vec3> x, std::span<SolidSample> out) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, x.size(), 2048), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i)
+      out[i] = {{std::numeric_limits<float>::infinity(), Vec3::UnitY()}, 0};
+    for (std::size_t k = 0; k < solids.size(); ++k) {
+      solids[k].shape.visit([&](const auto& shape) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+          const SdfSample c = shape.sample(x[i]);
+          if (c.phi < out[i].sdf.phi) out[i] = {c, k};
+        }
+      });
+    }
+  });
 }
 
 SdfSample sample_solids(const std::vector<Solid>& solids, const Vec3& x) { return nearest_solid(solids, x).sdf; }
