@@ -32,20 +32,6 @@ double decimal(float v) {
 
 nlohmann::json optional_json(const std::optional<float>& v) { return v ? nlohmann::json(decimal(*v)) : nlohmann::json(); }
 
-nlohmann::json metrics_json(const MetricsSummary& m, double ms_per_frame) {
-  return {{"ms_per_frame", ms_per_frame},
-          {"max_penetration", decimal(m.max_penetration)},
-          {"jitter_rms", optional_json(m.jitter_rms)},
-          {"normal_std", optional_json(m.normal_std)},
-          {"normal_speed_rms", optional_json(m.normal_speed_rms)},
-          {"slide_accel", optional_json(m.slide_accel)},
-          {"slide_accel_expected", optional_json(m.slide_accel_expected)},
-          {"slide_accel_ratio", optional_json(m.slide_accel_ratio)},
-          {"max_strain", decimal(m.max_strain)},
-          {"jitter_samples", m.jitter_samples},
-          {"steady_contact_vertices", m.steady_contact_vertices}};
-}
-
 constexpr std::string_view kCsvHeader = "t,mean_displacement,centre_y,contacts,penetration,contact_normal_rms,downhill\n";
 
 void append_csv_row(std::string& out, const SubstepMetrics& r) {
@@ -68,6 +54,20 @@ std::string frame_name(int frame, MeshFormat format) {
 }
 
 }  // namespace
+
+nlohmann::json metrics_json(const MetricsSummary& m, double ms_per_frame) {
+  return {{"ms_per_frame", ms_per_frame},
+          {"max_penetration", decimal(m.max_penetration)},
+          {"jitter_rms", optional_json(m.jitter_rms)},
+          {"normal_std", optional_json(m.normal_std)},
+          {"normal_speed_rms", optional_json(m.normal_speed_rms)},
+          {"slide_accel", optional_json(m.slide_accel)},
+          {"slide_accel_expected", optional_json(m.slide_accel_expected)},
+          {"slide_accel_ratio", optional_json(m.slide_accel_ratio)},
+          {"max_strain", decimal(m.max_strain)},
+          {"jitter_samples", m.jitter_samples},
+          {"steady_contact_vertices", m.steady_contact_vertices}};
+}
 
 void prepare_output_dir(const fs::path& dir, bool force) {
   std::error_code ec;

@@ -79,6 +79,10 @@ Checkpoint read_checkpoint(const std::filesystem::path& file);
 /// FNV-1a of a text (the scene.json a checkpoint belongs to).
 std::uint64_t content_hash(std::string_view text);
 
+/// The "metrics" object of summary.json: ms_per_frame and every METRICS.md metric of a summary
+/// (null where it has no samples). Other engines' runs (drape::bullet) are reported with it too.
+nlohmann::json metrics_json(const MetricsSummary& metrics, double ms_per_frame);
+
 /// Refuses an output directory that exists, is not empty and force is off, or that cannot be created.
 void prepare_output_dir(const std::filesystem::path& dir, bool force);
 
