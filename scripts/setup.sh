@@ -14,6 +14,8 @@ packages=(
   ffmpeg python3 python3-matplotlib
   # drape view: a GLFW window with a Dear ImGui panel; its test runs under a virtual X server
   libglfw3-dev libimgui-dev xvfb xauth
+  # drape-bullet and `drape bench --vs bullet`: the same scenes in Bullet's btSoftBody (3.24)
+  libbullet-dev
   # fuzzing (libFuzzer) and sanitizer builds
   clang libclang-rt-14-dev
 )
