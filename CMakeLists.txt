@@ -106,11 +106,27 @@ add_library(drape::view ALIAS drape_view)
 set_target_properties(drape_view PROPERTIES EXPORT_NAME view OUTPUT_NAME drape_view)
 target_link_libraries(drape_view PUBLIC drape_render PRIVATE $<BUILD_INTERFACE:drape_warnings>)
 
+# ---- drape::bullet: the reference scenes run in Bullet's btSoftBody, measured by drape's own
+# MetricsRecorder (`drape-bullet`, `drape bench --vs bullet`). Built only where libbullet-dev is
+# installed; Debian's BulletConfig.cmake names a library the package does not ship, so pkg-config
+# is the way in. DRAPE_HAVE_BULLET tells users of the target it is there.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(bullet QUIET IMPORTED_TARGET bullet>=3)
+if(bullet_FOUND)
+  message(STATUS "Bullet ${bullet_VERSION}: building drape::bullet and drape-bullet")
+  add_library(drape_bullet src/bullet/bullet_cloth.cpp)
+  add_library(drape::bullet ALIAS drape_bullet)
+  set_target_properties(drape_bullet PROPERTIES EXPORT_NAME bullet OUTPUT_NAME drape_bullet)
+  target_link_libraries(drape_bullet PUBLIC drape_io drape_core PRIVATE PkgConfig::bullet $<BUILD_INTERFACE:drape_warnings>)
+  target_compile_definitions(drape_bullet PUBLIC DRAPE_HAVE_BULLET=1)
+else()
+  message(STATUS "Bullet not found (libbullet-dev): no drape::bullet, no drape-bullet")
+endif()
+
 if(DRAPE_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   # drape view: GLFW for the window, Debian's Dear ImGui (its GLFW and OpenGL 3 backends are in libimgui.a)
   find_package(glfw3 3.3 REQUIRED)
-  find_package(PkgConfig REQUIRED)
   pkg_check_modules(imgui REQUIRED IMPORTED_TARGET imgui)
   add_executable(drape apps/drape/main.cpp apps/drape/run_command.cpp apps/drape/render_command.cpp
                  apps/drape/compare_command.cpp apps/drape/sdf_command.cpp apps/drape/view_command.cpp
