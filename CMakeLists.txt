@@ -136,6 +136,12 @@ if(DRAPE_BUILD_APPS)
   target_compile_definitions(drape PRIVATE DRAPE_VERSION="${PROJECT_VERSION}")
   set_target_properties(drape PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
   install(TARGETS drape RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  if(bullet_FOUND)
+    add_executable(drape-bullet apps/drape_bullet/main.cpp)
+    target_link_libraries(drape-bullet PRIVATE drape_bullet CLI11::CLI11 drape_warnings)
+    set_target_properties(drape-bullet PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+    install(TARGETS drape-bullet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
 endif()
 
 # The closed mesh of scenes/mesh.json, generated at build time (see tools/make_torus_knot.cpp).
