@@ -40,6 +40,10 @@ drape_test(test_moving test_moving.cpp)
 drape_test(test_robustness test_robustness.cpp)
 drape_test(test_view OPENGL test_view.cpp)
 target_link_libraries(test_view PRIVATE drape_view)
+if(TARGET drape_bullet)
+  drape_test(test_bullet test_bullet.cpp)
+  target_link_libraries(test_bullet PRIVATE drape_bullet)
+endif()
 
 # The soak test runs for minutes: built with the tests, run by hand (see the README), not by ctest.
 add_executable(drape_soak soak.cpp)
