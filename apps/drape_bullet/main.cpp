@@ -55,7 +55,7 @@ nlohmann::json summary_json(const drape::io::Scene& scene, const drape::bullet::
           {"N", scene.cloth.grid_columns},
           {"vertices", scene.cloth.positions.size()},
           {"triangles", scene.cloth.triangles.size()},
-          {"dt", scene.step.dt},
+          {"dt", drape::io::decimal(scene.step.dt)},
           {"substeps", scene.step.substeps},
           {"iterations", scene.step.iterations},
           {"threads", 1},
@@ -73,7 +73,7 @@ int main(int argc, char** argv) {
   std::optional<int> frames;
   app.add_option("scene", scene_file, "Scene file (default: the built-in scene)")->check(CLI::ExistingFile);
   app.add_option("--set", overrides, "Override a scene value, KEY=VALUE (e.g. cloth.resolution=64)");
-  app.add_option("--frames", frames, "Frames to run (default: the scene's)")->check(CLI::PositiveNumber);
+  app.add_option("--frames", frames, "Frames to run (default: the scene's)")->check(CLI::Range(1, 100000000));
   app.add_option("--json", json_file, "Also write the settings, metrics and frame times to this JSON file");
   try {
     app.parse(argc, argv);

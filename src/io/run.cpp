@@ -16,11 +16,6 @@
 namespace drape::io {
 namespace fs = std::filesystem;
 
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-/// A float as the shortest decimal that reads back to it (0.01f is written 0.01, not 0.0099999998).
 double decimal(float v) {
   char text[32];
   for (int digits = 1; digits < 9; ++digits) {
@@ -29,6 +24,10 @@ double decimal(float v) {
   }
   return static_cast<double>(v);
 }
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
 
 nlohmann::json optional_json(const std::optional<float>& v) { return v ? nlohmann::json(decimal(*v)) : nlohmann::json(); }
 
