@@ -1,6 +1,9 @@
 #include "bench.hpp"
 
 #include <drape/contact_response.hpp>
+#ifdef DRAPE_HAVE_BULLET
+#include <drape/bullet/bullet_cloth.hpp>
+#endif
 #include <drape/io/run.hpp>
 #include <drape/stepper.hpp>
 
@@ -43,12 +46,10 @@ EngineRun run_drape(const io::Scene& scene, const std::function<void()>& on_fram
 }
 
 #ifdef DRAPE_HAVE_BULLET
-// LEAD: the one call left to wire when drape_bullet is merged. Run the scene with
-// drape::bullet's whole-scene function (drape/bullet/bullet_cloth.hpp) and return its frame times
-// (ms, drape's metrics excluded) and MetricsRecorder summary; Bullet has no drape phase split or
-// contact search counters, so phases and search stay empty.
-EngineRun run_bullet([[maybe_unused]] const io::Scene& scene, [[maybe_unused]] const std::function<void()>& on_frame) {
-  throw io::RunError("the Bullet engine is not wired into drape bench yet");
+// Bullet has no drape phase split or contact search counters: phases and search stay empty.
+EngineRun run_bullet(const io::Scene& scene, const std::function<void()>& on_frame) {
+  bullet::BulletRun r = bullet::run_bullet(scene, on_frame);
+  return {std::move(r.frame_ms), std::nullopt, std::nullopt, r.metrics};
 }
 #endif
 

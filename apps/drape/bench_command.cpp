@@ -108,6 +108,28 @@ void print_result(const bench::BenchPlan& plan, const bench::BenchResult& result
   }
   print_table(split, kKeyHeader.size());
 
+  // --vs bullet: each drape row beside Bullet's run of the same scene, N and thread limit.
+  std::vector<std::vector<std::string>> versus{
+      with_key(kKeyHeader, {"drape ms", "Bullet ms", "Bullet / drape", "max_penetration drape", "Bullet"})};
+  for (const Row& r : result.rows) {
+    if (!r.error.empty() || r.config->engine != "drape") continue;
+    for (const Row& b : result.rows) {
+      const bench::Config &c = *r.config, &o = *b.config;
+      if (!b.error.empty() || o.engine != "bullet" || o.scene.name != c.scene.name || o.threads != c.threads ||
+          o.scene.cloth.grid_columns != c.scene.cloth.grid_columns)
+        continue;
+      char ratio[32];
+      std::snprintf(ratio, sizeof ratio, "%.2f", b.ms_median() / r.ms_median());
+      versus.push_back(with_key(key(r), {number(r.ms_median()), number(b.ms_median()), ratio,
+                                         number(static_cast<double>(r.metrics.max_penetration)),
+                                         number(static_cast<double>(b.metrics.max_penetration))}));
+    }
+  }
+  if (versus.size() > 1) {
+    std::printf("\nAgainst Bullet (median ms per frame, the same scene, N and thread limit; Bullet runs on one thread):\n");
+    print_table(versus, kKeyHeader.size());
+  }
+
   std::printf(
       "\nContact search per substep (element-solid pairs; descent iterations per searched one), and the "
       "METRICS.md figures (m):\n");

@@ -58,10 +58,6 @@ struct RunResult {
   nlohmann::json summary;               ///< the content of summary.json
 };
 
-/// The METRICS.md figures of a summary under their METRICS.md names, as summary.json's "metrics"
-/// holds them (empty metrics are null).
-nlohmann::json metrics_json(const MetricsSummary& metrics, double ms_per_frame);
-
 /// The state of an unfinished run after a whole frame: what DIR/checkpoint.bin holds.
 struct Checkpoint {
   int frame = 0;  ///< frames done
@@ -84,6 +80,13 @@ void write_checkpoint(const std::filesystem::path& file, const Checkpoint& check
 Checkpoint read_checkpoint(const std::filesystem::path& file);
 /// FNV-1a of a text (the scene.json a checkpoint belongs to).
 std::uint64_t content_hash(std::string_view text);
+
+/// A float as the shortest decimal that reads back to it (0.01f is written 0.01, not 0.0099999998).
+double decimal(float v);
+
+/// The "metrics" object of summary.json: ms_per_frame and every METRICS.md metric of a summary
+/// (null where it has no samples). Other engines' runs (drape::bullet) are reported with it too.
+nlohmann::json metrics_json(const MetricsSummary& metrics, double ms_per_frame);
 
 /// Refuses an output directory that exists, is not empty and force is off, or that cannot be created.
 void prepare_output_dir(const std::filesystem::path& dir, bool force);
