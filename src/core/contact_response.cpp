@@ -40,9 +40,10 @@ struct Accumulator {
 
   /// Eq. (2)-(4) for C(x_1..x_k) = phi(sum_j w_j x_j) - thickness, grad_{x_j} C = w_j n:
   /// dx_corner = -C w_corner m_corner^-1 n / sum_j w_j^2 m_j^-1.
+  /// `moving`: the solid's surface has a velocity (a resting solid's adds only zeros, skipped).
   template <std::size_t K>
   void add(const Contact& c, const std::array<Index, K>& corners, std::size_t corner, std::span<const float> inv_mass,
-           const Solid& solid) {
+           const Solid& solid, bool moving) {
     float denom = 0.0f;
     for (std::size_t j = 0; j < K; ++j) denom += c.weights[static_cast<Eigen::Index>(j)] *
                                                  c.weights[static_cast<Eigen::Index>(j)] * inv_mass[corners[j]];
@@ -52,7 +53,7 @@ struct Accumulator {
     dp += magnitude * c.normal;
     normal += magnitude * c.normal;
     friction += magnitude * solid.friction;
-    surface_velocity += magnitude * solid.surface_velocity(c.point);
+    if (moving) surface_velocity += magnitude * solid.surface_velocity(c.point);
     weight += magnitude;
     ++count;
   }
@@ -79,23 +80,24 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
       Accumulator acc;
       for (std::size_t s = 0; s < ns; ++s) {
         const Solid& solid = solids[s];
+        const bool moving = !solid.velocity.linear.isZero(0.0f) || !solid.velocity.angular.isZero(0.0f);
         if (nf > 0) {
           for (std::size_t k = topology.vertex_faces.offsets[i]; k < topology.vertex_faces.offsets[i + 1]; ++k) {
             const Incidence inc = topology.vertex_faces.entries[k];
             if (const Contact* c = contacts.faces.active(s * nf + inc.element))
-              acc.add(*c, topology.triangles[inc.element], inc.corner, inv_mass, solid);
+              acc.add(*c, topology.triangles[inc.element], inc.corner, inv_mass, solid, moving);
           }
         }
         if (ne > 0) {
           for (std::size_t k = topology.vertex_edges.offsets[i]; k < topology.vertex_edges.offsets[i + 1]; ++k) {
             const Incidence inc = topology.vertex_edges.entries[k];
             if (const Contact* c = contacts.edges.active(s * ne + inc.element))
-              acc.add(*c, topology.edges[inc.element], inc.corner, inv_mass, solid);
+              acc.add(*c, topology.edges[inc.element], inc.corner, inv_mass, solid, moving);
           }
         }
         if (nv > 0) {
           if (const Contact* c = contacts.vertices.active(s * nv + i))
-            acc.add(*c, std::array<Index, 1>{static_cast<Index>(i)}, 0, inv_mass, solid);
+            acc.add(*c, std::array<Index, 1>{static_cast<Index>(i)}, 0, inv_mass, solid, moving);
         }
       }
       vc.contributions = acc.count;
