@@ -47,6 +47,10 @@ struct ConstraintGroup {
   std::size_t colour_count() const { return colour_offsets.empty() ? 0 : colour_offsets.size() - 1; }
 };
 
+/// Greedy colouring: each constraint, in the given order, takes the lowest colour used by neither
+/// of its vertices (indices below vertex_count).
+ConstraintGroup colour_constraints(std::vector<DistanceConstraint> constraints, std::size_t vertex_count);
+
 /// Where a vertex appears in an element: element index and corner (0..2 for faces, 0..1 for edges).
 struct Incidence {
   Index element;

@@ -46,8 +46,9 @@ std::uint64_t edge_key(Index a, Index b) {
   return (static_cast<std::uint64_t>(a) << 32) | b;
 }
 
-/// Greedy colouring: each constraint takes the lowest colour used by neither of its vertices.
-ConstraintGroup colour(std::vector<DistanceConstraint> constraints, std::size_t vertex_count) {
+}  // namespace
+
+ConstraintGroup colour_constraints(std::vector<DistanceConstraint> constraints, std::size_t vertex_count) {
   std::vector<std::vector<bool>> used(vertex_count);  // used[v][c]: colour c touches vertex v
   std::vector<std::size_t> colour_of(constraints.size());
   std::size_t colours = 0;
@@ -77,6 +78,8 @@ ConstraintGroup colour(std::vector<DistanceConstraint> constraints, std::size_t 
   std::partial_sum(group.colour_offsets.begin(), group.colour_offsets.end(), group.colour_offsets.begin());
   return group;
 }
+
+namespace {
 
 template <std::size_t K>
 VertexIncidence incidence(const std::vector<std::array<Index, K>>& elements, std::size_t vertex_count) {
@@ -126,8 +129,8 @@ ClothTopology build_topology(const ClothMesh& mesh) {
       }
     }
   }
-  topo.stretch = colour(std::move(stretch), topo.vertex_count);
-  topo.bending = colour(std::move(bending), topo.vertex_count);
+  topo.stretch = colour_constraints(std::move(stretch), topo.vertex_count);
+  topo.bending = colour_constraints(std::move(bending), topo.vertex_count);
   topo.vertex_faces = incidence(topo.triangles, topo.vertex_count);
   topo.vertex_edges = incidence(topo.edges, topo.vertex_count);
 
