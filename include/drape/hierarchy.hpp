@@ -1,0 +1,94 @@
+#pragma once
+// Hierarchical position based dynamics (Mueller 2008, "Hierarchical Position Based Dynamics", VRIPHYS)
+// for grid cloths: the coarse scales of the stretch solve.
+//
+// One Gauss-Seidel pass over the edges moves a correction about one edge per colour, so the support
+// of a long hanging or wrapped sheet reaches its far vertices only over many substeps, and meanwhile
+// the sheet stretches (a 64 x 64 curtain hanging from its top row: 22 %). The hierarchy solves the
+// same inextensibility on coarser grids first. Level l keeps every 2^l-th row and column and the
+// last ones (l = 1 .. L, the coarsest first); its particles are those fine vertices, with the masses
+// of their fine shares, and its constraints only resist stretching:
+//   - sides: |x_i - x_j| <= rest along the coarse rows and columns;
+//   - shear: across both diagonals of each coarse cell, |diagonal| <= the hypotenuse of the cell's
+//     sides, at their rest lengths or their current ones where those are longer (project_cell).
+// Any two points of an inextensible sheet are at most their rest distance apart, so these never
+// fight the fine constraints, and bending (which shortens them) is free. After level l is
+// projected, the vertices of level l - 1 that it lacks move by the bilinear interpolation of their
+// level-l parents' displacement (the prolongation), so the neighbourhood follows each coarse
+// correction; the last level's children are all the other fine vertices.
+//
+// Only grids (ClothTopology::grid_columns x grid_rows, triangulated and flat at rest as make_grid
+// builds them) have the hierarchy: for a general mesh build_hierarchy returns no levels and the
+// plain solver runs.
+//
+// Masses are read from the state at every solve (a viewer's grab pins a vertex live): a coarse
+// particle weighs its own mass plus its children's weighted masses, and is pinned where it or a
+// child is; pinned vertices never move. Built once, with every scratch array, so a solve allocates
+// nothing; each colour is projected in parallel and every other loop writes disjoint entries, so the
+// result is the same for any thread count.
+#include <drape/cloth.hpp>
+
+#include <array>
+#include <span>
+#include <utility>
+#include <vector>
+
+namespace drape {
+
+struct HierarchyLevel {
+  int stride = 2;               ///< 2^l: the level keeps the rows and columns that are its multiples, and the last
+  std::vector<Index> vertices;  ///< its particles (fine vertex indices), row by row
+  ConstraintGroup sides;        ///< unilateral, between fine vertex indices, coloured
+  /// The coarse cells: corners (r, c), (r, c + w), (r + h, c + w), (r + h, c) and rest sides along
+  /// the rows (a) and the columns (b). Cells of one colour share no corner.
+  struct Cell {
+    std::array<Index, 4> corners;
+    float a, b;
+  };
+  std::vector<Cell> cells;
+  std::vector<std::size_t> cell_offsets;  ///< colour c is [offsets[c], offsets[c+1])
+  /// Prolongation to the next finer level: its vertices that this level lacks, each with up to four
+  /// parents of this level and their weights (unused slots have weight 0).
+  struct Child {
+    Index vertex;
+    std::array<Index, 4> parents;
+    std::array<float, 4> weights;
+  };
+  std::vector<Child> children;
+  /// For the masses: each particle's children (indices into `children`) and weights, compressed
+  /// rows over `vertices`.
+  std::vector<std::size_t> child_offsets;
+  std::vector<std::pair<std::size_t, float>> child_entries;
+};
+
+struct Hierarchy {
+  std::vector<HierarchyLevel> levels;  ///< levels[0] has stride 2, the last is the coarsest
+  bool empty() const { return levels.empty(); }
+};
+
+/// The coarse levels of a grid topology: at most `max_levels`, and only while the coarse grid keeps
+/// at least `min_points` vertices in both directions. None for a cloth that is not such a grid.
+Hierarchy build_hierarchy(const ClothTopology& topology, int max_levels, int min_points = 4);
+
+/// A hierarchy with the scratch of its solve, allocated once.
+class HierarchySolver {
+ public:
+  HierarchySolver() = default;
+  HierarchySolver(const ClothTopology& topology, int max_levels, int iterations_per_level);
+
+  const Hierarchy& hierarchy() const { return hierarchy_; }
+  bool empty() const { return hierarchy_.empty(); }
+
+  /// Projects the coarse levels on p, coarsest first, each `iterations_per_level` times, and carries
+  /// every level's corrections down to the fine vertices. Nothing when empty.
+  void solve(std::span<Vec3> p, std::span<const float> inv_mass);
+
+ private:
+  Hierarchy hierarchy_;
+  int iterations_ = 1;
+  std::vector<std::vector<float>> inv_mass_;  ///< per level, indexed by fine vertex (only its particles)
+  std::vector<float> mass_;                   ///< masses of the level being built, by fine vertex
+  std::vector<Vec3> start_;                   ///< p at the start of the solve, by fine vertex
+};
+
+}  // namespace drape

@@ -1,0 +1,246 @@
+#include <drape/hierarchy.hpp>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <unordered_map>
+
+namespace drape {
+namespace {
+
+std::uint64_t edge_key(Index a, Index b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(a) << 32) | b;
+}
+
+/// A level's coordinates on one axis of n vertices: the multiples of stride, and n - 1.
+std::vector<int> axis(int n, int stride) {
+  std::vector<int> at;
+  for (int k = 0; k < n; k += stride) at.push_back(k);
+  if (at.back() != n - 1) at.push_back(n - 1);
+  return at;
+}
+
+/// Parents of coordinate k of the finer level on the coarse axis: itself, or the two coarse
+/// coordinates around it with linear weights.
+struct AxisParents {
+  std::size_t count;
+  std::array<int, 2> at;
+  std::array<float, 2> weight;
+};
+AxisParents axis_parents(int k, const std::vector<int>& coarse) {
+  const auto above = std::lower_bound(coarse.begin(), coarse.end(), k);
+  if (*above == k) return {1, {k, k}, {1.0f, 0.0f}};
+  const int hi = *above, lo = *(above - 1);
+  const float t = static_cast<float>(k - lo) / static_cast<float>(hi - lo);
+  return {2, {lo, hi}, {1.0f - t, t}};
+}
+
+/// Runs f(k) for k in [begin, end): on this thread when the range is small (a coarse level's colours
+/// are a few dozen constraints, cheaper here than waking the others).
+template <class F>
+void for_range(std::size_t begin, std::size_t end, F&& f) {
+  constexpr std::size_t grain = 256;
+  if (end - begin <= grain) {
+    for (std::size_t k = begin; k != end; ++k) f(k);
+    return;
+  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, grain), [&](const auto& range) {
+    for (std::size_t k = range.begin(); k != range.end(); ++k) f(k);
+  });
+}
+
+/// |p_a - p_b| <= rest, by inverse masses; nothing when the pair is closer.
+inline void project_unilateral(Index a, Index b, float rest, std::span<Vec3> p, std::span<const float> inv_mass) {
+  const float wa = inv_mass[a], wb = inv_mass[b];
+  const float w = wa + wb;
+  if (w == 0.0f) return;
+  const Vec3 d = p[a] - p[b];
+  const float length2 = d.squaredNorm();
+  if (length2 <= rest * rest) return;
+  const float length = std::sqrt(length2);
+  const Vec3 correction = ((length - rest) / (length * w)) * d;
+  p[a] -= wa * correction;
+  p[b] += wb * correction;
+}
+
+/// Shear of a coarse cell: both diagonals at most the hypotenuse of its sides, taken at their rest
+/// lengths or, where a pair of opposite sides is longer now, at their current mean length. Stretch
+/// is the side constraints' work: a diagonal bounded by the rest sides alone would also shorten the
+/// other sides to make up for a stretched one, and compress the fine sheet (which then buckles).
+inline void project_cell(const HierarchyLevel::Cell& cell, std::span<Vec3> p, std::span<const float> inv_mass) {
+  const auto& q = cell.corners;
+  const float a = std::max(cell.a, 0.5f * ((p[q[1]] - p[q[0]]).norm() + (p[q[2]] - p[q[3]]).norm()));
+  const float b = std::max(cell.b, 0.5f * ((p[q[3]] - p[q[0]]).norm() + (p[q[2]] - p[q[1]]).norm()));
+  const float diagonal = std::sqrt(a * a + b * b);
+  project_unilateral(q[0], q[2], diagonal, p, inv_mass);
+  project_unilateral(q[1], q[3], diagonal, p, inv_mass);
+}
+
+}  // namespace
+
+Hierarchy build_hierarchy(const ClothTopology& topology, int max_levels, int min_points) {
+  const int nc = topology.grid_columns, nr = topology.grid_rows;
+  if (max_levels <= 0 || nc <= 0 || nr <= 0 ||
+      static_cast<std::size_t>(nc) * static_cast<std::size_t>(nr) != topology.vertex_count)
+    return {};
+  std::unordered_map<std::uint64_t, float> rest;
+  rest.reserve(topology.edges.size());
+  for (std::size_t e = 0; e < topology.edges.size(); ++e)
+    rest.emplace(edge_key(topology.edges[e][0], topology.edges[e][1]), topology.edge_rest[e]);
+  auto id = [nc](int r, int c) { return static_cast<Index>(r * nc + c); };
+
+  // The rest length of a straight run of n fine edges from (r, c) in steps of (dr, dc). Rows,
+  // columns and, from vertices of even r + c, both diagonals are runs of make_grid's edges; a
+  // missing edge means another triangulation, which gets no hierarchy.
+  bool grid = true;
+  auto run = [&](int r, int c, int dr, int dc, int n) {
+    float length = 0.0f;
+    for (int t = 0; t < n; ++t) {
+      const auto it = rest.find(edge_key(id(r + t * dr, c + t * dc), id(r + (t + 1) * dr, c + (t + 1) * dc)));
+      if (it == rest.end()) {
+        grid = false;
+        return 0.0f;
+      }
+      length += it->second;
+    }
+    return length;
+  };
+
+  Hierarchy h;
+  for (int level = 1; level <= max_levels; ++level) {
+    const int stride = 1 << level;
+    const std::vector<int> rows = axis(nr, stride), cols = axis(nc, stride);
+    if (static_cast<int>(rows.size()) < min_points || static_cast<int>(cols.size()) < min_points) break;
+    const std::vector<int> finer_rows = axis(nr, stride / 2), finer_cols = axis(nc, stride / 2);
+    HierarchyLevel L;
+    L.stride = stride;
+    for (int r : rows)
+      for (int c : cols) L.vertices.push_back(id(r, c));
+
+    // Unilateral constraints along the coarse rows and columns; the cells for the shear. A cell is a
+    // rectangle of the flat rest sheet: where it is square, its diagonals are straight runs of fine
+    // edges as long as the hypotenuse of its sides, which checks that the rest sheet is that grid.
+    std::vector<DistanceConstraint> sides;
+    std::array<std::vector<HierarchyLevel::Cell>, 4> cells;  // by the parity of the cell's row and column
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      for (std::size_t j = 0; j < cols.size(); ++j) {
+        const int r = rows[i], c = cols[j];
+        const bool right = j + 1 < cols.size(), down = i + 1 < rows.size();
+        const int w = right ? cols[j + 1] - c : 0, d = down ? rows[i + 1] - r : 0;
+        const float a = right ? run(r, c, 0, 1, w) : 0.0f, b = down ? run(r, c, 1, 0, d) : 0.0f;
+        if (right) sides.push_back({id(r, c), id(r, c + w), a});
+        if (down) sides.push_back({id(r, c), id(r + d, c), b});
+        if (!right || !down) continue;
+        if (w == stride && d == stride) {
+          const float diagonal = std::sqrt(a * a + b * b);
+          const float main = run(r, c, 1, 1, w), anti = run(r, c + w, 1, -1, w);
+          if (std::abs(main - diagonal) > 1e-4f * diagonal || std::abs(anti - diagonal) > 1e-4f * diagonal) grid = false;
+        }
+        cells[2 * (i % 2) + j % 2].push_back({{id(r, c), id(r, c + w), id(r + d, c + w), id(r + d, c)}, a, b});
+      }
+    }
+    if (!grid) return {};
+    L.sides = colour_constraints(std::move(sides), topology.vertex_count);
+    L.cell_offsets.assign(1, 0);
+    for (const auto& colour : cells) {
+      L.cells.insert(L.cells.end(), colour.begin(), colour.end());
+      L.cell_offsets.push_back(L.cells.size());
+    }
+
+    // The finer level's vertices this one lacks, with their bilinear parents.
+    std::unordered_map<Index, std::size_t> particle;  // fine index -> position in L.vertices
+    for (std::size_t k = 0; k < L.vertices.size(); ++k) particle.emplace(L.vertices[k], k);
+    std::vector<std::vector<std::pair<std::size_t, float>>> shares(L.vertices.size());
+    for (int r : finer_rows) {
+      for (int c : finer_cols) {
+        const AxisParents pr = axis_parents(r, rows), pc = axis_parents(c, cols);
+        if (pr.count == 1 && pc.count == 1) continue;  // a particle of this level
+        HierarchyLevel::Child child{id(r, c), {}, {}};
+        std::size_t n = 0;
+        for (std::size_t i = 0; i < pr.count; ++i)
+          for (std::size_t j = 0; j < pc.count; ++j, ++n) {
+            child.parents[n] = id(pr.at[i], pc.at[j]);
+            child.weights[n] = pr.weight[i] * pc.weight[j];
+          }
+        for (; n < 4; ++n) {
+          child.parents[n] = child.vertex;
+          child.weights[n] = 0.0f;
+        }
+        for (std::size_t k = 0; k < 4; ++k)
+          if (child.weights[k] > 0.0f) shares[particle.at(child.parents[k])].push_back({L.children.size(), child.weights[k]});
+        L.children.push_back(child);
+      }
+    }
+    L.child_offsets.assign(1, 0);
+    for (const auto& row : shares) {
+      L.child_entries.insert(L.child_entries.end(), row.begin(), row.end());
+      L.child_offsets.push_back(L.child_entries.size());
+    }
+    h.levels.push_back(std::move(L));
+  }
+  return h;
+}
+
+HierarchySolver::HierarchySolver(const ClothTopology& topology, int max_levels, int iterations_per_level)
+    : hierarchy_(build_hierarchy(topology, max_levels)), iterations_(iterations_per_level) {
+  if (hierarchy_.empty()) return;
+  inv_mass_.assign(hierarchy_.levels.size(), std::vector<float>(topology.vertex_count, 0.0f));
+  mass_.assign(topology.vertex_count, 0.0f);
+  start_.assign(topology.vertex_count, Vec3::Zero());
+}
+
+void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) {
+  if (hierarchy_.empty()) return;
+  const auto& levels = hierarchy_.levels;
+  constexpr float pinned = std::numeric_limits<float>::infinity();
+
+  // Masses, finest first: a particle's own mass plus its children's shares (infinite where pinned).
+  // mass_ holds the finer level's masses; level l writes only its particles and reads only their
+  // children, which it lacks, so the update is in place.
+  for_range(0, p.size(), [&](std::size_t i) { mass_[i] = inv_mass[i] > 0.0f ? 1.0f / inv_mass[i] : pinned; });
+  for (std::size_t l = 0; l < levels.size(); ++l) {
+    const HierarchyLevel& L = levels[l];
+    for_range(0, L.vertices.size(), [&](std::size_t k) {
+      const Index j = L.vertices[k];
+      float m = mass_[j];
+      for (std::size_t e = L.child_offsets[k]; e != L.child_offsets[k + 1]; ++e)
+        m += L.child_entries[e].second * mass_[L.children[L.child_entries[e].first].vertex];
+      mass_[j] = m;
+      inv_mass_[l][j] = m == pinned ? 0.0f : 1.0f / m;
+    });
+  }
+
+  const std::vector<Index>& particles = levels.front().vertices;  // every level's particles
+  for_range(0, particles.size(), [&](std::size_t k) { start_[particles[k]] = p[particles[k]]; });
+
+  for (std::size_t l = levels.size(); l-- > 0;) {
+    const HierarchyLevel& L = levels[l];
+    const std::span<const float> w = inv_mass_[l];
+    for (int it = 0; it < iterations_; ++it) {
+      const ConstraintGroup& g = L.sides;
+      for (std::size_t c = 0; c < g.colour_count(); ++c)
+        for_range(g.colour_offsets[c], g.colour_offsets[c + 1], [&](std::size_t k) {
+          const DistanceConstraint& s = g.constraints[k];
+          project_unilateral(s.a, s.b, s.rest, p, w);
+        });
+      for (std::size_t c = 0; c + 1 < L.cell_offsets.size(); ++c)
+        for_range(L.cell_offsets[c], L.cell_offsets[c + 1], [&](std::size_t k) { project_cell(L.cells[k], p, w); });
+    }
+    // The children have not moved since the solve began: they take their parents' displacement.
+    for_range(0, L.children.size(), [&](std::size_t k) {
+      const HierarchyLevel::Child& child = L.children[k];
+      if (inv_mass[child.vertex] == 0.0f) return;
+      Vec3 d = Vec3::Zero();
+      for (std::size_t q = 0; q < 4; ++q)
+        if (child.weights[q] > 0.0f) d += child.weights[q] * (p[child.parents[q]] - start_[child.parents[q]]);
+      p[child.vertex] += d;
+    });
+  }
+}
+
+}  // namespace drape
