@@ -518,6 +518,9 @@ class Viewer {
     }
     ImGui::SliderInt("substeps", &s.substeps, 1, 50);
     ImGui::SliderInt("iterations", &s.iterations, 1, 50);
+    ImGui::SliderInt("hierarchy levels", &s.hierarchy_levels, StepSettings::kHierarchyAuto, 8,
+                     s.hierarchy_levels == StepSettings::kHierarchyAuto ? "auto" : "%d");
+    ImGui::SliderInt("hierarchy iterations", &s.hierarchy_iterations, 1, 8);
     constexpr ImGuiSliderFlags kLog = ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat;
     ImGui::SliderFloat("stretch compliance (m/N)", &s.stretch_compliance, 0.0f, 1e-2f, "%.2e", kLog);
     ImGui::SliderFloat("bend compliance (m/N)", &s.bend_compliance, 0.0f, 1.0f, "%.2e", kLog);

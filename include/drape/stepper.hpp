@@ -2,6 +2,7 @@
 // Algorithm 1 of the paper: one frame of dt is n substeps of dt_s = dt / n, each
 //   1. v += g dt_s; p = x + v dt_s              predict (pinned vertices stay)
 //   2. project the cloth constraints on p      XPBD stretch + bending, `iterations` passes
+//      (with the hierarchy: coarse levels, bending, then the stretch hierarchy_iterations times)
 //   3. v = (p - x) / dt_s; x = p               PBD velocity update
 //   4. collision handling                       contact search on x, response on v
 // Moving solids are placed at the substep's end time before step 4, where x now is.
@@ -11,12 +12,17 @@
 // friction, so the substep ends outside the solids. Step 4 then runs as for `proposed` and catches
 // whatever the margin missed.
 //
+// The hierarchy (hierarchy.hpp, on by default for `stable`) starts each pass with the coarse
+// levels of the stretch constraints, coarsest first, then projects the bending before the fine
+// stretch, so each pass ends as inextensible as the stretch can make it.
+//
 // Velocities are substep velocities (x advances by v dt_s), so a release at velocity v0 stores
 // v0 - g dt_s / 2, the leapfrog start: then a free fall is exact, x0 + v0 t + g t^2 / 2 at every substep.
 #include <drape/constraints.hpp>
 #include <drape/contact_projection.hpp>
 #include <drape/contact_response.hpp>
 #include <drape/contact_search.hpp>
+#include <drape/hierarchy.hpp>
 
 #include <vector>
 
@@ -29,9 +35,21 @@ struct StepSettings {
   Vec3 gravity = Vec3(0.0f, -9.81f, 0.0f);
   float stretch_compliance = 0.0f;    ///< m/N; 0 is inextensible
   float bend_compliance = 1e-3f;      ///< m/N of the cross-edge distance constraints
+  /// Coarse levels of the hierarchical stretch solve (hierarchy.hpp): 0 is off, k > 0 at most k
+  /// levels, kHierarchyAuto every level the grid has for `stable` and none for the paper's two.
+  /// Grid cloths only: a mesh cloth runs the plain solver whatever this says.
+  int hierarchy_levels = kHierarchyAuto;
+  int hierarchy_iterations = 2;       ///< with the hierarchy: passes over each coarse level and the fine stretch
   ResponseMethod method = ResponseMethod::Proposed;
   ContactSettings contact;
   float substep_dt() const { return dt / static_cast<float>(substeps); }
+  static constexpr int kHierarchyAuto = -1;
+  static constexpr int kHierarchyAll = 16;  ///< more levels than any grid has (a level halves it)
+  /// hierarchy_levels with kHierarchyAuto resolved for the method.
+  int hierarchy_levels_in_use() const {
+    if (hierarchy_levels != kHierarchyAuto) return hierarchy_levels;
+    return method == ResponseMethod::Stable ? kHierarchyAll : 0;
+  }
 };
 
 /// Sets the velocities of a state released at velocity v0 (see the leapfrog note above).
@@ -61,6 +79,8 @@ class Stepper {
   double time() const { return time_; }  ///< simulated time (s): substeps run times dt_s
   const ClothTopology& topology() const { return topology_; }
   const SubstepStats& last_substep() const { return stats_; }
+  /// The coarse levels in use (none when off or for a mesh cloth).
+  const Hierarchy& hierarchy() const { return hierarchy_.hierarchy(); }
   /// The corrections of the last substep (for overlays and tests).
   std::span<const VertexCorrection> corrections() const { return corrections_; }
 
@@ -75,6 +95,9 @@ class Stepper {
   std::vector<Vec3> predicted_;  ///< p before the constraints (for the velocity update)
   ContactSet contacts_;
   std::vector<VertexCorrection> corrections_;
+  HierarchySolver hierarchy_;  ///< rebuilt only when the levels or iterations in use change (a viewer's)
+  int hierarchy_levels_ = 0, hierarchy_iterations_ = 0;
+  void update_hierarchy();
   void project_contacts_on_p(ClothState& state);  ///< stable: contacts inside the constraint solve
   float speculative_margin(const ClothState& state) const;
   SubstepStats stats_;

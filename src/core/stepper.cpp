@@ -38,6 +38,7 @@ Stepper::Stepper(const ClothTopology& topology, std::vector<Solid> solids, StepS
       bend_lambda_(topology.bending.constraints.size()),
       predicted_(topology.vertex_count),
       corrections_(topology.vertex_count) {
+  update_hierarchy();
   for (Solid& solid : solids_) {
     rest_.push_back(solid.shape.transform);
     place_at(solid, solid.shape.transform, 0.0);
@@ -56,6 +57,14 @@ float Stepper::speculative_margin(const ClothState& s) const {
       },
       [](float a, float b) { return std::max(a, b); });
   return 2.0f * std::sqrt(fastest) * h + settings_.gravity.norm() * h * h;
+}
+
+void Stepper::update_hierarchy() {
+  const int levels = settings_.hierarchy_levels_in_use();
+  if (levels == hierarchy_levels_ && settings_.hierarchy_iterations == hierarchy_iterations_) return;
+  hierarchy_levels_ = levels;
+  hierarchy_iterations_ = settings_.hierarchy_iterations;
+  hierarchy_ = HierarchySolver(topology_, levels, hierarchy_iterations_);
 }
 
 void Stepper::project_contacts_on_p(ClothState& s) {
@@ -87,9 +96,17 @@ void Stepper::substep(ClothState& s) {
   const bool stable = settings_.method == ResponseMethod::Stable;
   std::fill(stretch_lambda_.begin(), stretch_lambda_.end(), 0.0f);
   std::fill(bend_lambda_.begin(), bend_lambda_.end(), 0.0f);
+  update_hierarchy();
   for (int it = 0; it < settings_.iterations; ++it) {
-    project_group(topology_.stretch, s.p, s.inv_mass, settings_.stretch_compliance, h, stretch_lambda_);
-    project_group(topology_.bending, s.p, s.inv_mass, settings_.bend_compliance, h, bend_lambda_);
+    if (hierarchy_.empty()) {
+      project_group(topology_.stretch, s.p, s.inv_mass, settings_.stretch_compliance, h, stretch_lambda_);
+      project_group(topology_.bending, s.p, s.inv_mass, settings_.bend_compliance, h, bend_lambda_);
+    } else {
+      hierarchy_.solve(s.p, s.inv_mass);
+      project_group(topology_.bending, s.p, s.inv_mass, settings_.bend_compliance, h, bend_lambda_);
+      for (int k = 0; k < hierarchy_iterations_; ++k)
+        project_group(topology_.stretch, s.p, s.inv_mass, settings_.stretch_compliance, h, stretch_lambda_);
+    }
     if (stable) project_contacts_on_p(s);  // solved last, so the substep ends outside the solids
   }
   stats_.constraints_s = seconds_since(t0);

@@ -317,6 +317,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpo
       {"dt", decimal(scene.step.dt)},
       {"substeps", scene.step.substeps},
       {"iterations", scene.step.iterations},
+      {"hierarchy_levels", stepper.hierarchy().levels.size()},
       {"threads", result.threads},
       {"frames", result.frames},
       {"interrupted", result.interrupted},

@@ -783,6 +783,19 @@ ResponseMethod read_method(const Object& root, ResponseMethod fallback) {
   return *method;
 }
 
+/// "hierarchy_levels": "auto" (the default: every level for stable, none for the others) or 0..16.
+int read_hierarchy_levels(const Object& root) {
+  const json* value = root.find("hierarchy_levels");
+  if (!value) return StepSettings::kHierarchyAuto;
+  const std::string path = root.path("hierarchy_levels");
+  if (value->is_string()) {
+    if (value->get_ref<const std::string&>() != "auto") root.check().expected(path, "\"auto\" or an integer", *value);
+    return StepSettings::kHierarchyAuto;
+  }
+  if (!value->is_number()) root.check().expected(path, "\"auto\" or an integer", *value);
+  return root.check().integer(*value, path, between(0.0, StepSettings::kHierarchyAll));
+}
+
 /// Scene::frames from "frames", or from "duration" (default 3 s) in whole time steps.
 int read_frames(const Object& root, float time_step) {
   if (root.has("frames") && root.has("duration"))
@@ -921,7 +934,7 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   const Checker check(source);
   const Object root(check, document, "");
   root.allow({"name", "description", "method", "duration", "frames", "time_step", "substeps", "iterations", "gravity",
-              "cloth", "contact", "solids", "metrics", "output", "guards"});
+              "hierarchy_levels", "hierarchy_iterations", "cloth", "contact", "solids", "metrics", "output", "guards"});
   Scene scene;
   scene.source = source;
   scene.base_dir = base_dir;
@@ -931,6 +944,9 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   scene.step.dt = root.real("time_step", scene.step.dt, greater(0.0));
   scene.step.substeps = root.integer("substeps", scene.step.substeps, at_least(1.0));
   scene.step.iterations = root.integer("iterations", scene.step.iterations, at_least(1.0));
+  scene.step.hierarchy_levels = read_hierarchy_levels(root);
+  scene.step.hierarchy_iterations =
+      root.integer("hierarchy_iterations", scene.step.hierarchy_iterations, at_least(1.0));
   scene.step.gravity = root.vec3("gravity", scene.step.gravity);
   scene.frames = read_frames(root, scene.step.dt);
   read_cloth(root, base_dir, scene);
