@@ -193,6 +193,8 @@ TEST(Defaults, AnEmptyDocumentIsTheDocumentedDefaults) {
   EXPECT_FLOAT_EQ(scene.step.dt, 0.01f);
   EXPECT_EQ(scene.step.substeps, 5);
   EXPECT_EQ(scene.step.iterations, 1);
+  EXPECT_EQ(scene.step.hierarchy_levels, drape::StepSettings::kHierarchyAuto);
+  EXPECT_EQ(scene.step.hierarchy_iterations, 2);
   EXPECT_EQ(scene.frames, 300);
   expect_near(scene.step.gravity, Vec3(0, -9.81f, 0));
   EXPECT_EQ(scene.cloth.grid_columns, 32);
@@ -279,6 +281,9 @@ TEST(Overrides, ChangeTheScene) {
   EXPECT_EQ(scene.step.method, drape::ResponseMethod::Baseline);
   EXPECT_EQ(scene.document["cloth"]["resolution"], 64);
   EXPECT_EQ(scene.document["method"], "baseline");
+  EXPECT_EQ(load_scene(kScenes / "sphere.json", {"hierarchy_levels=3"}).step.hierarchy_levels, 3);
+  EXPECT_EQ(load_scene(kScenes / "sphere.json", {"hierarchy_levels=auto"}).step.hierarchy_levels,
+            drape::StepSettings::kHierarchyAuto);
 }
 
 TEST(Overrides, JsonValuesNewFieldsAndRemoval) {
@@ -415,6 +420,10 @@ TEST_F(SceneFiles, OutOfRangeValues) {
       {"solids.0={\"type\": \"rounded_box\", \"size\": [1, 0.2, 1], \"radius\": 0.2}",
        "solids.0.radius: must be <= half the smallest size (0.1), got 0.2"},
       {"output.format=stl", "output.format: unknown output format 'stl' (valid: obj, ply)"},
+      {"hierarchy_levels=17", "hierarchy_levels: must be <= 16, got 17"},
+      {"hierarchy_levels=-1", "hierarchy_levels: must be >= 0, got -1"},
+      {"hierarchy_levels=all", "hierarchy_levels: expected \"auto\" or an integer, got string \"all\""},
+      {"hierarchy_iterations=0", "hierarchy_iterations: must be >= 1, got 0"},
   };
   const fs::path file = write_json("scene.json", small_scene());
   for (const auto& [assignment, message] : cases) {
