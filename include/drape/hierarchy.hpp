@@ -58,7 +58,7 @@ struct HierarchyLevel {
   /// For the masses: each particle's children (indices into `children`) and weights, compressed
   /// rows over `vertices`.
   std::vector<std::size_t> child_offsets;
-  std::vector<std::pair<std::size_t, float>> child_entries;
+  std::vector<std::pair<Index, float>> child_entries;
 };
 
 struct Hierarchy {
@@ -86,8 +86,9 @@ class HierarchySolver {
  private:
   Hierarchy hierarchy_;
   int iterations_ = 1;
-  std::vector<std::vector<float>> inv_mass_;  ///< per level, indexed by fine vertex (only its particles)
-  std::vector<float> mass_;                   ///< masses of the level being built, by fine vertex
+  std::vector<std::vector<float>> inv_mass_;  ///< per level, by particle (as its `vertices`)
+  std::vector<float> mass_;                   ///< masses of the level being weighed, by fine vertex
+  std::vector<float> w_;                      ///< inverse masses of the level being projected, by fine vertex
   std::vector<Vec3> start_;                   ///< p at the start of the solve, by fine vertex
 };
 

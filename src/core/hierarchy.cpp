@@ -155,7 +155,7 @@ Hierarchy build_hierarchy(const ClothTopology& topology, int max_levels, int min
     // The finer level's vertices this one lacks, with their bilinear parents.
     std::unordered_map<Index, std::size_t> particle;  // fine index -> position in L.vertices
     for (std::size_t k = 0; k < L.vertices.size(); ++k) particle.emplace(L.vertices[k], k);
-    std::vector<std::vector<std::pair<std::size_t, float>>> shares(L.vertices.size());
+    std::vector<std::vector<std::pair<Index, float>>> shares(L.vertices.size());
     for (int r : finer_rows) {
       for (int c : finer_cols) {
         const AxisParents pr = axis_parents(r, rows), pc = axis_parents(c, cols);
@@ -172,7 +172,8 @@ Hierarchy build_hierarchy(const ClothTopology& topology, int max_levels, int min
           child.weights[n] = 0.0f;
         }
         for (std::size_t k = 0; k < 4; ++k)
-          if (child.weights[k] > 0.0f) shares[particle.at(child.parents[k])].push_back({L.children.size(), child.weights[k]});
+          if (child.weights[k] > 0.0f)
+            shares[particle.at(child.parents[k])].push_back({static_cast<Index>(L.children.size()), child.weights[k]});
         L.children.push_back(child);
       }
     }
@@ -189,8 +190,9 @@ Hierarchy build_hierarchy(const ClothTopology& topology, int max_levels, int min
 HierarchySolver::HierarchySolver(const ClothTopology& topology, int max_levels, int iterations_per_level)
     : hierarchy_(build_hierarchy(topology, max_levels)), iterations_(iterations_per_level) {
   if (hierarchy_.empty()) return;
-  inv_mass_.assign(hierarchy_.levels.size(), std::vector<float>(topology.vertex_count, 0.0f));
+  for (const HierarchyLevel& L : hierarchy_.levels) inv_mass_.emplace_back(L.vertices.size(), 0.0f);
   mass_.assign(topology.vertex_count, 0.0f);
+  w_.assign(topology.vertex_count, 0.0f);
   start_.assign(topology.vertex_count, Vec3::Zero());
 }
 
@@ -211,7 +213,7 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
       for (std::size_t e = L.child_offsets[k]; e != L.child_offsets[k + 1]; ++e)
         m += L.child_entries[e].second * mass_[L.children[L.child_entries[e].first].vertex];
       mass_[j] = m;
-      inv_mass_[l][j] = m == pinned ? 0.0f : 1.0f / m;
+      inv_mass_[l][k] = m == pinned ? 0.0f : 1.0f / m;
     });
   }
 
@@ -220,7 +222,8 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
 
   for (std::size_t l = levels.size(); l-- > 0;) {
     const HierarchyLevel& L = levels[l];
-    const std::span<const float> w = inv_mass_[l];
+    for_range(0, L.vertices.size(), [&](std::size_t k) { w_[L.vertices[k]] = inv_mass_[l][k]; });
+    const std::span<const float> w = w_;
     for (int it = 0; it < iterations_; ++it) {
       const ConstraintGroup& g = L.sides;
       for (std::size_t c = 0; c < g.colour_count(); ++c)

@@ -584,7 +584,8 @@ const Names kMeshFields = {"file", "scale"};
 constexpr int kMaxResolution = 16384;
 
 /// About how many bytes a run of a cloth of this size needs: mesh and state, topology and its
-/// colouring scratch, the stepper's scratch, one contact slot per element and solid, the metrics.
+/// colouring scratch, the stepper's scratch and hierarchy, one contact slot per element and solid,
+/// the metrics.
 double run_bytes(double vertices, double triangles, double solids) {
   const double edges = 1.5 * triangles;  // each triangle has three edges, most shared by two
   const double contact = solids * sizeof(Contact);
@@ -595,7 +596,10 @@ double run_bytes(double vertices, double triangles, double solids) {
   const double hash_entry = 2 * sizeof(void*) + sizeof(std::uint64_t) + 3 * sizeof(Index);  // build_topology's edge map
   const double per_edge = sizeof(Edge) + 2 * sizeof(DistanceConstraint) + 2 * sizeof(float) + 2 * sizeof(Incidence) +
                           hash_entry + contact;
-  return vertices * per_vertex + triangles * per_triangle + edges * per_edge;
+  // The stable response's hierarchy (hierarchy.hpp): its levels come to about 80 bytes per fine
+  // vertex and its scratch to 20; building it takes an edge map and a colouring like the topology's.
+  const double hierarchy = vertices * (100.0 + colouring) + edges * hash_entry;
+  return vertices * per_vertex + triangles * per_triangle + edges * per_edge + hierarchy;
 }
 
 std::string gibibytes(double bytes) { return show(bytes / (1024.0 * 1024.0 * 1024.0)) + " GiB"; }
