@@ -125,7 +125,7 @@ TEST(Hierarchy, PullsAStretchedSheetBackAndKeepsThePins) {
 
 // The problem the hierarchy is for: with one Gauss-Seidel pass per substep, a hanging 64 x 64
 // curtain stretches by about 22% (the support of the pinned row reaches its lower rows only over
-// many substeps); with the hierarchy, by 0.03% (measured 2.6e-4 with GCC 12, -O2).
+// many substeps); with the hierarchy, by 0.03% (measured 0.217 and 3.1e-4, release build).
 TEST(Hierarchy, HangingCurtainStaysInextensible) {
   const io::RunResult plain = io::run_scene(curtain({"hierarchy_levels=0"}), {});
   const io::RunResult hierarchy = io::run_scene(curtain({"hierarchy_levels=auto", "method=stable"}), {});
