@@ -584,7 +584,8 @@ const Names kMeshFields = {"file", "scale"};
 constexpr int kMaxResolution = 16384;
 
 /// About how many bytes a run of a cloth of this size needs: mesh and state, topology and its
-/// colouring scratch, the stepper's scratch, one contact slot per element and solid, the metrics.
+/// colouring scratch, the stepper's scratch and hierarchy, one contact slot per element and solid,
+/// the metrics.
 double run_bytes(double vertices, double triangles, double solids) {
   const double edges = 1.5 * triangles;  // each triangle has three edges, most shared by two
   const double contact = solids * sizeof(Contact);
@@ -595,7 +596,10 @@ double run_bytes(double vertices, double triangles, double solids) {
   const double hash_entry = 2 * sizeof(void*) + sizeof(std::uint64_t) + 3 * sizeof(Index);  // build_topology's edge map
   const double per_edge = sizeof(Edge) + 2 * sizeof(DistanceConstraint) + 2 * sizeof(float) + 2 * sizeof(Incidence) +
                           hash_entry + contact;
-  return vertices * per_vertex + triangles * per_triangle + edges * per_edge;
+  // The stable response's hierarchy (hierarchy.hpp): its levels come to about 80 bytes per fine
+  // vertex and its scratch to 20; building it takes an edge map and a colouring like the topology's.
+  const double hierarchy = vertices * (100.0 + colouring) + edges * hash_entry;
+  return vertices * per_vertex + triangles * per_triangle + edges * per_edge + hierarchy;
 }
 
 std::string gibibytes(double bytes) { return show(bytes / (1024.0 * 1024.0 * 1024.0)) + " GiB"; }
@@ -783,6 +787,19 @@ ResponseMethod read_method(const Object& root, ResponseMethod fallback) {
   return *method;
 }
 
+/// "hierarchy_levels": "auto" (the default: every level for stable, none for the others) or 0..16.
+int read_hierarchy_levels(const Object& root) {
+  const json* value = root.find("hierarchy_levels");
+  if (!value) return StepSettings::kHierarchyAuto;
+  const std::string path = root.path("hierarchy_levels");
+  if (value->is_string()) {
+    if (value->get_ref<const std::string&>() != "auto") root.check().expected(path, "\"auto\" or an integer", *value);
+    return StepSettings::kHierarchyAuto;
+  }
+  if (!value->is_number()) root.check().expected(path, "\"auto\" or an integer", *value);
+  return root.check().integer(*value, path, between(0.0, StepSettings::kHierarchyAll));
+}
+
 /// Scene::frames from "frames", or from "duration" (default 3 s) in whole time steps.
 int read_frames(const Object& root, float time_step) {
   if (root.has("frames") && root.has("duration"))
@@ -921,7 +938,7 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   const Checker check(source);
   const Object root(check, document, "");
   root.allow({"name", "description", "method", "duration", "frames", "time_step", "substeps", "iterations", "gravity",
-              "cloth", "contact", "solids", "metrics", "output", "guards"});
+              "hierarchy_levels", "hierarchy_iterations", "cloth", "contact", "solids", "metrics", "output", "guards"});
   Scene scene;
   scene.source = source;
   scene.base_dir = base_dir;
@@ -931,6 +948,9 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   scene.step.dt = root.real("time_step", scene.step.dt, greater(0.0));
   scene.step.substeps = root.integer("substeps", scene.step.substeps, at_least(1.0));
   scene.step.iterations = root.integer("iterations", scene.step.iterations, at_least(1.0));
+  scene.step.hierarchy_levels = read_hierarchy_levels(root);
+  scene.step.hierarchy_iterations =
+      root.integer("hierarchy_iterations", scene.step.hierarchy_iterations, at_least(1.0));
   scene.step.gravity = root.vec3("gravity", scene.step.gravity);
   scene.frames = read_frames(root, scene.step.dt);
   read_cloth(root, base_dir, scene);
