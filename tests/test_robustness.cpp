@@ -195,6 +195,7 @@ TEST(Guards, GrowingStretchErrorStops) {
       run_error(small_scene({"solids=[]", "cloth.pins=[\"corner:0\"]", "cloth.stretch_compliance=1", "guards.max_strain=0.05"}));
   EXPECT_NE(message.find("the stretch error keeps growing"), std::string::npos) << message;
   EXPECT_NE(message.find(", vertex "), std::string::npos) << message;
+  EXPECT_NE(message.find("try \"hierarchy_levels\": 16"), std::string::npos) << "a grid cloth: " << message;
 }
 
 TEST_F(Robustness, AFailedRunKeepsItsFramesAndWritesNoNaN) {

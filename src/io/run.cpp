@@ -121,7 +121,10 @@ void StateGuard::check(const ClothState& s, int frame, float dt, const std::stri
     std::ostringstream what;
     what << "the stretch error keeps growing (strain " << strain << ", above guards.max_strain " << guards_.max_strain
          << ", grew " << strain_growth << " frames in a row)";
-    fail(strained, what.str(), "try more iterations or substeps (or raise guards.max_strain)");
+    // The hierarchy holds fine grids that one pass per substep cannot (sphere at N = 128).
+    fail(strained, what.str(),
+         topology_.grid_columns > 0 ? "try \"hierarchy_levels\": 16, more iterations or substeps (or raise guards.max_strain)"
+                                    : "try more iterations or substeps (or raise guards.max_strain)");
   }
 }
 
