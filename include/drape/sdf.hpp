@@ -66,7 +66,7 @@ struct Torus {  ///< ring in the local xz plane
 namespace sdf_detail {
 inline float sign_of(float v) { return v < 0.0f ? -1.0f : 1.0f; }
 /// Unit vector of v, or `fallback` where v has no direction.
-inline Vec3 direction_or(const Vec3& v, const Vec3& fallback) {
+[[gnu::always_inline]] inline Vec3 direction_or(const Vec3& v, const Vec3& fallback) {
   const float n = v.norm();
   return n > 0.0f ? Vec3(v / n) : fallback;
 }
@@ -74,13 +74,13 @@ inline Vec3 direction_or(const Vec3& v, const Vec3& fallback) {
 inline Vec3 radial_xz(const Vec3& x) { return direction_or(Vec3(x.x(), 0.0f, x.z()), Vec3::UnitX()); }
 }  // namespace sdf_detail
 
-inline SdfSample sample_local(const Plane& s, const Vec3& x) { return {s.normal.dot(x) - s.offset, s.normal}; }
+[[gnu::always_inline]] inline SdfSample sample_local(const Plane& s, const Vec3& x) { return {s.normal.dot(x) - s.offset, s.normal}; }
 
-inline SdfSample sample_local(const Sphere& s, const Vec3& x) {
+[[gnu::always_inline]] inline SdfSample sample_local(const Sphere& s, const Vec3& x) {
   return {x.norm() - s.radius, sdf_detail::direction_or(x, Vec3::UnitY())};
 }
 
-inline SdfSample sample_local(const Box& s, const Vec3& x) {
+[[gnu::always_inline]] inline SdfSample sample_local(const Box& s, const Vec3& x) {
   using sdf_detail::sign_of;
   const Vec3 q = x.cwiseAbs() - s.half_extents;
   const Vec3 outside = q.cwiseMax(0.0f);
@@ -97,19 +97,19 @@ inline SdfSample sample_local(const Box& s, const Vec3& x) {
   return {inside, grad};
 }
 
-inline SdfSample sample_local(const RoundedBox& s, const Vec3& x) {
+[[gnu::always_inline]] inline SdfSample sample_local(const RoundedBox& s, const Vec3& x) {
   const float r = std::min(s.radius, s.half_extents.minCoeff());
   SdfSample inner = sample_local(Box{s.half_extents - Vec3::Constant(r)}, x);
   return {inner.phi - r, inner.grad};
 }
 
-inline SdfSample sample_local(const Capsule& s, const Vec3& x) {
+[[gnu::always_inline]] inline SdfSample sample_local(const Capsule& s, const Vec3& x) {
   const Vec3 on_axis(0.0f, std::clamp(x.y(), -s.half_length, s.half_length), 0.0f);
   const Vec3 d = x - on_axis;
   return {d.norm() - s.radius, sdf_detail::direction_or(d, Vec3::UnitX())};
 }
 
-inline SdfSample sample_local(const Cylinder& s, const Vec3& x) {
+[[gnu::always_inline]] inline SdfSample sample_local(const Cylinder& s, const Vec3& x) {
   const Vec3 u = sdf_detail::radial_xz(x);
   const float dr = std::hypot(x.x(), x.z()) - s.radius;
   const float dy = std::abs(x.y()) - s.half_height;
@@ -122,7 +122,7 @@ inline SdfSample sample_local(const Cylinder& s, const Vec3& x) {
   return dr > dy ? SdfSample{dr, u} : SdfSample{dy, axial};
 }
 
-inline SdfSample sample_local(const Torus& s, const Vec3& x) {
+[[gnu::always_inline]] inline SdfSample sample_local(const Torus& s, const Vec3& x) {
   const Vec3 u = sdf_detail::radial_xz(x);
   const float qr = std::hypot(x.x(), x.z()) - s.major_radius;
   const float qy = x.y();
@@ -169,11 +169,15 @@ struct TypedShape {
   std::array<Vec3, 3> axes;  ///< the local axes in world coordinates
   float inverse_scale;
 
+  // Written out in scalars: inside the large search loops GCC leaves Eigen's small expressions as calls.
   [[gnu::always_inline]] SdfSample sample(const Vec3& world) const {
-    const Vec3 d = world - transform.translation;
-    const Vec3 local_x = inverse_scale * Vec3(axes[0].dot(d), axes[1].dot(d), axes[2].dot(d));
-    const SdfSample local = sample_local(geometry, local_x);
-    return {local.phi * transform.scale, local.grad.x() * axes[0] + local.grad.y() * axes[1] + local.grad.z() * axes[2]};
+    const float dx = world.x() - transform.translation.x(), dy = world.y() - transform.translation.y(),
+                dz = world.z() - transform.translation.z();
+    auto along = [&](const Vec3& axis) { return inverse_scale * (axis.x() * dx + axis.y() * dy + axis.z() * dz); };
+    const SdfSample local = sample_local(geometry, Vec3(along(axes[0]), along(axes[1]), along(axes[2])));
+    const float gx = local.grad.x(), gy = local.grad.y(), gz = local.grad.z();
+    auto component = [&](int k) { return gx * axes[0][k] + gy * axes[1][k] + gz * axes[2][k]; };
+    return {local.phi * transform.scale, Vec3(component(0), component(1), component(2))};
   }
   float phi(const Vec3& world) const { return sample(world).phi; }
 };
