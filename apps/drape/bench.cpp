@@ -26,14 +26,6 @@ namespace {
 
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
-/// The upper median, as run_scene takes it for ms_per_frame.
-double median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), middle, values.end());
-  return *middle;
-}
-
 // ---- engines
 
 EngineRun run_drape(const io::Scene& scene, const std::function<void()>& on_frame) {
@@ -106,7 +98,7 @@ ResponseTiming time_interleaved(const std::vector<Vec3>& v0, Step&& step) {
     }
   }
   const auto samples = static_cast<int>(ns[0].size());
-  return {median(std::move(ns[0])), median(std::move(ns[1])), samples};
+  return {io::upper_median(std::move(ns[0])), io::upper_median(std::move(ns[1])), samples};
 }
 
 /// The scene with the proposed response up to the start of its metrics window (the cloth resting
@@ -233,7 +225,7 @@ BenchPlan plan_bench(const BenchOptions& o) {
   return plan;
 }
 
-double Row::ms_median() const { return median(frame_ms); }
+double Row::ms_median() const { return io::upper_median(frame_ms); }
 double Row::ms_min() const { return frame_ms.empty() ? 0.0 : *std::min_element(frame_ms.begin(), frame_ms.end()); }
 double Row::ms_max() const { return frame_ms.empty() ? 0.0 : *std::max_element(frame_ms.begin(), frame_ms.end()); }
 double Row::ms_mean() const {

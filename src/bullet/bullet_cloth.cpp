@@ -289,11 +289,7 @@ BulletRun run_bullet(const io::Scene& scene, const std::function<void()>& on_fra
     if (on_frame) on_frame();
   }
   run.metrics = recorder.summary();
-  if (!run.frame_ms.empty()) {
-    std::vector<double> sorted = run.frame_ms;
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
-    run.ms_per_frame = sorted[sorted.size() / 2];
-  }
+  run.ms_per_frame = io::upper_median(run.frame_ms);
   return run;
 }
 

@@ -25,6 +25,13 @@ double decimal(float v) {
   return static_cast<double>(v);
 }
 
+double upper_median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -304,11 +311,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpo
   }
 
   result.metrics = recorder.summary();
-  if (!result.frame_ms.empty()) {
-    std::vector<double> sorted = result.frame_ms;
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
-    result.ms_per_frame = sorted[sorted.size() / 2];
-  }
+  result.ms_per_frame = upper_median(result.frame_ms);
   const double substeps_run = std::max<double>(1.0, static_cast<double>(substep_index));
   result.summary = {
       {"drape_version", DRAPE_VERSION},

@@ -84,6 +84,9 @@ std::uint64_t content_hash(std::string_view text);
 /// A float as the shortest decimal that reads back to it (0.01f is written 0.01, not 0.0099999998).
 double decimal(float v);
 
+/// The upper median (0 when empty): METRICS.md's ms_per_frame is that of the frame times.
+double upper_median(std::vector<double> values);
+
 /// The "metrics" object of summary.json: ms_per_frame and every METRICS.md metric of a summary
 /// (null where it has no samples). Other engines' runs (drape::bullet) are reported with it too.
 nlohmann::json metrics_json(const MetricsSummary& metrics, double ms_per_frame);
