@@ -101,6 +101,39 @@ TEST(RisingPlane, CarriesTheSheetWithoutSinkingIn) {
   EXPECT_GT(r.substeps.back().contacts, 1000u);
 }
 
+TEST(DraggedSolid, LiftsTheSheetAtTheDragsVelocityAndStopsWithIt) {
+  // A viewer's drag: the ground is pulled up 1 cm over one frame under a resting sheet.
+  const io::Scene s = scene("plane", {"cloth.resolution=16"});
+  const ClothTopology topology = build_topology(s.cloth);
+  ClothState state = make_state(s.cloth, s.mass, s.pins);
+  release(state, s.initial_velocity, s.step);
+  Stepper stepper(topology, s.solids, s.step);
+  for (int frame = 0; frame < 80; ++frame) stepper.frame(state);  // landed by 0.3 s, at rest by 0.8 s
+  const float thickness = s.step.contact.thickness;
+  const Vec3 lift(0, 0.01f, 0);
+  stepper.drag_solid(0, lift);
+  stepper.substep(state);
+  // The plane is placed 2 mm up and moves at 1 cm per frame, 1 m/s; the contacts see that.
+  const float h = s.step.substep_dt();
+  EXPECT_TRUE(stepper.solid_drag(0).isApprox(lift / 5.0f, 1e-5f)) << stepper.solid_drag(0).transpose();
+  EXPECT_TRUE(stepper.solids()[0].velocity.linear.isApprox(lift / (5.0f * h), 1e-4f));
+  for (int k = 1; k < s.step.substeps; ++k) stepper.substep(state);
+  EXPECT_TRUE(stepper.solid_drag(0).isApprox(lift, 1e-5f));
+  for (std::size_t i = 0; i < state.size(); ++i) {
+    ASSERT_GT(state.x[i].y(), lift.y()) << "vertex " << i << " left behind in the plane";
+    ASSERT_NEAR(state.v[i].y(), lift.y() / (5.0f * h), 0.05f * lift.y() / h) << "vertex " << i << " moves with it";
+  }
+  // The drag is over: the plane stands still at its new height; the sheet, thrown up at 1 m/s,
+  // comes back down onto it and rests there.
+  stepper.substep(state);
+  EXPECT_TRUE(stepper.solids()[0].velocity.linear.isZero());
+  for (int frame = 0; frame < 100; ++frame) stepper.frame(state);
+  for (std::size_t i = 0; i < state.size(); ++i) {
+    ASSERT_GT(state.x[i].y(), lift.y() - 1e-4f) << "vertex " << i;
+    ASSERT_LT(state.x[i].y(), lift.y() + thickness + 1e-3f) << "vertex " << i << " thrown off";
+  }
+}
+
 namespace {
 
 /// A sheet dropped over a mesh of ../shared/meshes in the `mesh` scene, coarsened and cut to the

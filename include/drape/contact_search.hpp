@@ -63,19 +63,27 @@ struct Contact {
   Vec3 point = Vec3::Zero();    ///< the contact point p (world): where the solid's surface velocity is taken
 };
 
+/// What the search did with one element and one solid.
+enum class SlotState : std::uint8_t {
+  Culled,    ///< rejected by its bounding spheres, without a deepest point
+  Searched,  ///< deepest point computed, farther than thickness + margin from the solid
+  Found,     ///< within thickness + margin: its Contact is written
+};
+
 /// The contacts of one kind of element against every solid, slot = solid * element_count + element.
-/// Most elements are culled: they cost one byte of `found`, and their Contact is left unwritten
+/// Most elements are culled: they cost one byte of `state`, and their Contact is left unwritten
 /// (the search writes and the response reads only the contacts found).
 struct ContactSlots {
-  std::vector<std::uint8_t> found;  ///< 1 where the element came within thickness + margin of the solid
-  std::vector<Contact> contacts;    ///< valid only where found
-  std::size_t size() const { return found.size(); }
+  std::vector<SlotState> state;
+  std::vector<Contact> contacts;  ///< valid only where found
+  std::size_t size() const { return state.size(); }
   void resize(std::size_t n) {
-    found.resize(n);
+    state.resize(n);
     contacts.resize(n);
   }
+  bool found(std::size_t slot) const { return state[slot] == SlotState::Found; }
   /// The contact of a slot, or nullptr when the element was not found.
-  const Contact* get(std::size_t slot) const { return found[slot] ? &contacts[slot] : nullptr; }
+  const Contact* get(std::size_t slot) const { return found(slot) ? &contacts[slot] : nullptr; }
   const Contact* active(std::size_t slot) const {
     const Contact* c = get(slot);
     return c && c->active() ? c : nullptr;

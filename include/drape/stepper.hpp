@@ -76,6 +76,12 @@ class Stepper {
   /// Changes a solid's Coulomb coefficient from the next substep on (a viewer's live tuning; the
   /// placements stay the stepper's, driven by the motions).
   void set_friction(std::size_t solid, float friction) { solids_.at(solid).friction = friction; }
+  /// Moves a solid's placement at rest by `offset` (world, from where the scene put it), in even
+  /// steps over the next frame's substeps: the solid moves kinematically, so contacts see the
+  /// velocity of the move (a viewer's drag). Its motion, if any, goes on from the moved placement.
+  void drag_solid(std::size_t solid, const Vec3& offset);
+  /// Where drag_solid has taken a solid's placement at rest so far.
+  const Vec3& solid_drag(std::size_t solid) const { return drags_.at(solid).offset; }
   double time() const { return time_; }  ///< simulated time (s): substeps run times dt_s
   const ClothTopology& topology() const { return topology_; }
   const SubstepStats& last_substep() const { return stats_; }
@@ -83,11 +89,20 @@ class Stepper {
   const Hierarchy& hierarchy() const { return hierarchy_.hierarchy(); }
   /// The corrections of the last substep (for overlays and tests).
   std::span<const VertexCorrection> corrections() const { return corrections_; }
+  /// The contacts of the last substep's search (for overlays and tests).
+  const ContactSet& contacts() const { return contacts_; }
 
  private:
   const ClothTopology& topology_;
   std::vector<Solid> solids_;
   std::vector<Transform> rest_;  ///< the solids' placements as given, which their motions offset
+  struct Drag {
+    Vec3 offset = Vec3::Zero(), target = Vec3::Zero();
+    int substeps_left = 0;  ///< until offset reaches target; the solid is re-placed once more at 0
+    bool placed = true;     ///< false while the last step's velocity still stands
+  };
+  std::vector<Drag> drags_;
+  void place_solids();
   StepSettings settings_;
   double time_ = 0.0;
   // Scratch reused by every substep: allocated once here.

@@ -4,7 +4,6 @@
 #include <tbb/parallel_for.h>
 
 #include <array>
-#include <cstdint>
 
 namespace drape {
 namespace {
@@ -18,10 +17,10 @@ struct VertexList {
 
 template <class Elements, class Shape>
 void reevaluate(const Shape& shape, const Elements& elements, std::span<const Vec3> p, float thickness,
-                const std::uint8_t* found, Contact* slots) {
+                const SlotState* state, Contact* slots) {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, elements.size(), 1024), [&](const auto& range) {
     for (std::size_t e = range.begin(); e != range.end(); ++e) {
-      if (!found[e]) continue;
+      if (state[e] != SlotState::Found) continue;
       Contact& c = slots[e];
       c.point = Vec3::Zero();
       const auto corners = elements[e];
@@ -44,11 +43,11 @@ void reevaluate_contacts(const ClothTopology& topology, std::span<const Vec3> p,
                     nv = contacts.vertices.size() / ns;
   for (std::size_t s = 0; s < ns; ++s) {
     solids[s].shape.visit([&](const auto& shape) {
-      if (nf > 0) reevaluate(shape, topology.triangles, p, thickness, contacts.faces.found.data() + s * nf,
+      if (nf > 0) reevaluate(shape, topology.triangles, p, thickness, contacts.faces.state.data() + s * nf,
                                 contacts.faces.contacts.data() + s * nf);
-      if (ne > 0) reevaluate(shape, topology.edges, p, thickness, contacts.edges.found.data() + s * ne,
+      if (ne > 0) reevaluate(shape, topology.edges, p, thickness, contacts.edges.state.data() + s * ne,
                                 contacts.edges.contacts.data() + s * ne);
-      if (nv > 0) reevaluate(shape, VertexList{nv}, p, thickness, contacts.vertices.found.data() + s * nv,
+      if (nv > 0) reevaluate(shape, VertexList{nv}, p, thickness, contacts.vertices.state.data() + s * nv,
                                 contacts.vertices.contacts.data() + s * nv);
     });
   }

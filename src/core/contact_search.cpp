@@ -215,22 +215,22 @@ struct LocalStats {
 };
 
 /// Searches one element whose phi is at least `phi_bound` everywhere (culled when that is beyond
-/// the contact band); returns whether it was found, with its contact in `out`.
+/// the contact band); when it is found, its contact is written to `out`.
 template <class S, class E>
-bool search_element(const S& shape, const E& element, float phi_bound, const ContactSettings& settings,
-                    LocalStats& stats, Contact& out) {
+SlotState search_element(const S& shape, const E& element, float phi_bound, const ContactSettings& settings,
+                         LocalStats& stats, Contact& out) {
   if (phi_bound > settings.thickness + settings.margin) {
     ++stats.culled;
-    return false;
+    return SlotState::Culled;
   }
   ++stats.searched;
   const SurfacePoint p = deepest(shape, element, settings);
   stats.iterations += static_cast<std::size_t>(p.iterations);
   const float depth = settings.thickness - p.sdf.phi;
-  if (depth <= -settings.margin) return false;
+  if (depth <= -settings.margin) return SlotState::Searched;
   if (depth > 0.0f) ++stats.in_contact;
   out = {p.bary, p.sdf.grad, depth, p.point};
-  return true;
+  return SlotState::Found;
 }
 
 struct AtomicStats {
@@ -292,7 +292,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
     // One dispatch per solid: the loops below are compiled for the concrete primitive type.
     solids[s].shape.visit([&](const auto& shape) {
       // Every vertex is sampled once: its own contact, and the bound that culls the elements around it.
-      std::uint8_t* vertex_found = out.vertices.found.data() + s * nv;
+      SlotState* vertex_state = out.vertices.state.data() + s * nv;
       Contact* vertices = out.vertices.contacts.data() + s * nv;
       parallel_elements(topology.vertex_count, [&](std::size_t i, LocalStats& local) {
         const SdfSample sdf = shape.sample(x[i]);
@@ -300,30 +300,31 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
         if (nv == 0) return;
         const float depth = settings.thickness - sdf.phi;
         ++local.searched;
-        vertex_found[i] = depth > -settings.margin;
-        if (vertex_found[i]) {
+        const bool found = depth > -settings.margin;
+        vertex_state[i] = found ? SlotState::Found : SlotState::Searched;
+        if (found) {
           vertices[i] = {Vec3::UnitX(), sdf.grad, depth, x[i]};
           touch(i);
         }
         if (depth > 0.0f) ++local.in_contact;
       }, totals);
-      std::uint8_t* face_found = out.faces.found.data() + s * nf;
+      SlotState* face_state = out.faces.state.data() + s * nf;
       Contact* faces = out.faces.contacts.data() + s * nf;
       parallel_elements(nf, [&](std::size_t f, LocalStats& local) {
         const Triangle& t = topology.triangles[f];
         const TriangleElement element{x[t[0]], x[t[1]], x[t[2]]};
-        face_found[f] = search_element(shape, element, element.phi_lower_bound(phi[t[0]], phi[t[1]], phi[t[2]]),
+        face_state[f] = search_element(shape, element, element.phi_lower_bound(phi[t[0]], phi[t[1]], phi[t[2]]),
                                        settings, local, faces[f]);
-        if (face_found[f]) touch(t[0], t[1], t[2]);
+        if (face_state[f] == SlotState::Found) touch(t[0], t[1], t[2]);
       }, totals);
-      std::uint8_t* edge_found = out.edges.found.data() + s * ne;
+      SlotState* edge_state = out.edges.state.data() + s * ne;
       Contact* edges = out.edges.contacts.data() + s * ne;
       parallel_elements(ne, [&](std::size_t e, LocalStats& local) {
         const Edge& ed = topology.edges[e];
         const SegmentElement element{x[ed[0]], x[ed[1]]};
-        edge_found[e] = search_element(shape, element, element.phi_lower_bound(phi[ed[0]], phi[ed[1]]), settings,
+        edge_state[e] = search_element(shape, element, element.phi_lower_bound(phi[ed[0]], phi[ed[1]]), settings,
                                        local, edges[e]);
-        if (edge_found[e]) touch(ed[0], ed[1]);
+        if (edge_state[e] == SlotState::Found) touch(ed[0], ed[1]);
       }, totals);
     });
   }

@@ -43,6 +43,35 @@ Stepper::Stepper(const ClothTopology& topology, std::vector<Solid> solids, StepS
     rest_.push_back(solid.shape.transform);
     place_at(solid, solid.shape.transform, 0.0);
   }
+  drags_.resize(solids_.size());
+}
+
+void Stepper::drag_solid(std::size_t solid, const Vec3& offset) {
+  Drag& d = drags_.at(solid);
+  d.target = offset;
+  d.substeps_left = settings_.substeps;
+}
+
+void Stepper::place_solids() {
+  const float h = settings_.substep_dt();
+  for (std::size_t k = 0; k < solids_.size(); ++k) {
+    Drag& d = drags_[k];
+    Vec3 drag_velocity = Vec3::Zero();
+    if (d.substeps_left > 0) {
+      const Vec3 step = (d.target - d.offset) / static_cast<float>(d.substeps_left--);
+      d.offset += step;
+      drag_velocity = step / h;
+      d.placed = false;
+    } else if (!d.placed) {
+      d.placed = true;  // at rest again: once more, to take the drag's velocity away
+    } else if (!solids_[k].motion.moving()) {
+      continue;
+    }
+    Transform rest = rest_[k];
+    rest.translation += d.offset;
+    place_at(solids_[k], rest, time_);
+    solids_[k].velocity.linear += drag_velocity;
+  }
 }
 
 float Stepper::speculative_margin(const ClothState& s) const {
@@ -79,8 +108,7 @@ void Stepper::substep(ClothState& s) {
   // Moving solids are placed where they are at the end of the substep: the stable response's
   // contacts inside the solve and the collision handling of step 4 both meet them there.
   time_ += static_cast<double>(h);
-  for (std::size_t k = 0; k < solids_.size(); ++k)
-    if (solids_[k].motion.moving()) place_at(solids_[k], rest_[k], time_);
+  place_solids();
   auto t0 = Clock::now();
 
   // 1. Predict: v += g dt_s; p = x + v dt_s. Pinned vertices (inverse mass 0) stay where they are.
