@@ -102,7 +102,8 @@ install(FILES tools/plot_compare.py DESTINATION ${CMAKE_INSTALL_DATADIR}/drape)
 # orbiting camera. The window itself (GLFW, Dear ImGui) is `drape view`, in apps/drape.
 add_library(drape_view
   src/view/script.cpp
-  src/view/orbit.cpp)
+  src/view/orbit.cpp
+  src/view/overlay.cpp)
 add_library(drape::view ALIAS drape_view)
 set_target_properties(drape_view PROPERTIES EXPORT_NAME view OUTPUT_NAME drape_view)
 target_link_libraries(drape_view PUBLIC drape_render PRIVATE $<BUILD_INTERFACE:drape_warnings>)

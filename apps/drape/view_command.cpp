@@ -7,6 +7,7 @@
 #include <drape/metrics.hpp>
 #include <drape/render/renderer.hpp>
 #include <drape/view/orbit.hpp>
+#include <drape/view/overlay.hpp>
 #include <drape/view/script.hpp>
 
 #define GLFW_INCLUDE_NONE
@@ -33,7 +34,7 @@ using Clock = std::chrono::steady_clock;
 struct ViewArgs {
   std::string scene, script, method;
   std::vector<std::string> overrides;
-  int width = 1280, height = 800;
+  std::optional<int> width, height;  ///< the window's size: by default kWindow, or kSoftwareWindow
 };
 
 /// Whole frames run per drawn frame at most: when the simulation is slower than real time it falls
@@ -44,6 +45,15 @@ constexpr float kPickRadians = 0.015f;
 
 /// Substeps of metrics the live plots show (the last 3 s at the default 5 substeps of 0.01 s).
 constexpr std::size_t kPlotSamples = 1500;
+/// Default window sizes: on a GPU, and with software OpenGL, where every pixel of the window costs
+/// (the copy to the screen and the panel, whatever the render scale) and 60 frames/s needs fewer.
+constexpr std::array<int, 2> kWindow{1280, 800}, kSoftwareWindow{800, 500};
+/// The drawn frame rate the automatic render scale aims at, and the scale's range.
+constexpr double kTargetFrameMs = 1000.0 / 62.0;  // a little above 60, so that the noise stays above it
+constexpr float kMinRenderScale = 0.5f;
+/// Drawn frames after a new renderer before the automatic scale trusts the times again (the
+/// first ones compile shaders and upload the solids).
+constexpr int kWarmUpFrames = 20;
 
 /// Where the time of the last simulated frame went (the sum over its substeps).
 struct FrameTimes {
@@ -73,7 +83,14 @@ class Simulation {
     jitter_.clear();
     penetration_.clear();
     grabbed_.reset();
+    dragged_ = false;
     frames_ = 0;
+  }
+
+  /// Moves solid k to `offset` from where the scene put it, over the next frame (kinematically).
+  void drag_solid(std::size_t k, const Vec3& offset) {
+    stepper_->drag_solid(k, offset);
+    dragged_ = true;
   }
 
   /// Holds vertex i at `target`: a temporary attachment that makes it kinematic (as a pin) while
@@ -126,6 +143,7 @@ class Simulation {
   const std::vector<float>& jitter() const { return jitter_; }
   const std::vector<float>& penetration() const { return penetration_; }
   bool solids_move() const {
+    if (dragged_) return true;
     for (const Solid& s : scene_.solids)
       if (s.motion.moving()) return true;
     return false;
@@ -145,6 +163,7 @@ class Simulation {
     float inv_mass;  ///< restored on release (a pinned vertex stays pinned)
   };
   std::optional<Grab> grabbed_;
+  bool dragged_ = false;  ///< a solid was dragged since the reset: the solids are drawn anew each frame
   FrameTimes times_;
   long frames_ = 0;
 
@@ -182,23 +201,29 @@ class Viewer {
       const auto now = Clock::now();
       const double wall_dt = std::chrono::duration<double>(now - last).count();
       last = now;
-      draw_ms_ = 0.9 * draw_ms_ + 0.1 * 1e3 * wall_dt;  // smoothed, so the number can be read
+      frame_ms_ = smooth(frame_ms_, 1e3 * wall_dt);
 
       ImGui_ImplOpenGL3_NewFrame();
       ImGui_ImplGlfw_NewFrame();
       ImGui::NewFrame();
       handle_input();
       try {
-        if (!script_.empty()) run_script();
+        if (!script_.empty()) run_script(wall_dt);
         else if (playing_) advance(wall_dt);
       } catch (const std::exception& e) {
         std::fprintf(stderr, "drape view: %s\n", e.what());
         return kExitFailure;
       }
       if (quit_) break;
+      const auto simulated = Clock::now();
       watch();
       draw();
       glfwSwapBuffers(window_);
+      const double sim_ms = milliseconds(simulated - now), draw_ms = milliseconds(Clock::now() - simulated);
+      sim_ms_ = smooth(sim_ms_, sim_ms);
+      draw_ms_ = smooth(draw_ms_, draw_ms);
+      if (play_) play_->add(sim_ms, draw_ms);
+      adapt_render_scale();
     }
     return kExitSuccess;
   }
@@ -227,10 +252,59 @@ class Viewer {
   std::unique_ptr<render::Renderer> renderer_;
   std::optional<std::size_t> grab_vertex_;
   std::optional<float> grab_depth_;  ///< while dragging a vertex: its depth along the view, kept
+  struct SolidDrag {
+    std::size_t solid;
+    Vec3 start_point;   ///< where the ray met the solid at the press
+    float depth;        ///< of that point along the view, kept while dragging
+    Vec3 start_offset;  ///< the solid's drag offset at the press
+  };
+  std::optional<SolidDrag> solid_drag_;
   bool playing_, quit_ = false, help_ = false;
   float speed_ = 1.0f;  ///< simulated seconds per wall second (slow motion below 1)
   double lag_s_ = 0;    ///< simulated time owed to the wall clock
-  double draw_ms_ = 16.7;
+  // Smoothed, so the numbers can be read: per drawn frame, in all, simulating and drawing (ms).
+  double frame_ms_ = kTargetFrameMs, sim_ms_ = 0, draw_ms_ = kTargetFrameMs;
+  view::OverlayOptions overlay_options_;
+  view::OverlayCounts overlay_counts_;
+  render::Overlay overlay_;
+  const std::string gl_renderer_ = render::renderer_name();
+  const bool software_ = render::software_rendering();
+  bool soft_shadows_ = !software_;
+  bool auto_scale_ = software_;  ///< a software rasterizer's cost goes with the pixels: fewer keep 60 frames/s
+  float render_scale_ = 1.0f;    ///< of the window's resolution, for the 3D view (the panel stays sharp)
+  int frames_drawn_ = 0;         ///< by the renderer in use
+  /// A `play` command under way: it runs in real time until `end`, then reports the frame rate.
+  struct PlayRun {
+    Clock::time_point end;
+    double seconds;
+    long start_frame;
+    long drawn = 0;
+    double sim_ms = 0, draw_ms = 0;
+    void add(double sim, double draw) {
+      ++drawn;
+      sim_ms += sim;
+      draw_ms += draw;
+    }
+  };
+  std::optional<PlayRun> play_;
+
+  static double smooth(double average, double sample) { return 0.9 * average + 0.1 * sample; }
+  static double milliseconds(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+  /// With the automatic render scale, the 3D view's resolution follows what drawing may take of a
+  /// 60 frames/s budget once the simulation has had its share.
+  void adapt_render_scale() {
+    if (!auto_scale_ || ++frames_drawn_ < kWarmUpFrames) return;
+    const double budget = std::max(4.0, kTargetFrameMs - sim_ms_);
+    if (draw_ms_ > 1.1 * budget) render_scale_ = std::max(kMinRenderScale, 0.98f * render_scale_);
+    else if (draw_ms_ < 0.95 * budget) render_scale_ = std::min(1.0f, 1.01f * render_scale_);
+  }
+
+  render::Quality quality() const {
+    render::Quality q = software_ ? render::Quality::fast() : render::Quality{};
+    q.soft_shadows = soft_shadows_;
+    return q;
+  }
 
   float aspect() const {
     int w = 0, h = 0;
@@ -289,6 +363,11 @@ class Viewer {
   void reset() {
     sim_->reset();
     if (twin_) twin_->reset();
+  }
+  /// Both sheets' solid k (the twin's is drawn shifted, but simulates where sim_'s does).
+  void drag_solid(std::size_t k, const Vec3& offset) {
+    sim_->drag_solid(k, offset);
+    if (twin_) twin_->drag_solid(k, offset);
   }
 
   /// What is drawn of the cloth: sim_'s, or both side by side.
@@ -370,15 +449,32 @@ class Viewer {
 
   /// One script command per drawn frame (and one frame of a `step` per drawn frame), so the window
   /// shows the scripted run as it goes.
-  void run_script() {
+  void run_script(double wall_dt) {
     if (script_frames_left_ > 0) {
       frame();
       if (--script_frames_left_ == 0) script_.pop_front();
       return;
     }
+    if (play_) {
+      if (Clock::now() < play_->end) {
+        advance(wall_dt);
+        return;
+      }
+      report_play();
+      play_.reset();
+      script_.pop_front();
+      return;
+    }
     const view::ScriptCommand& c = script_.front();
     switch (c.kind) {
       case view::ScriptCommand::Kind::Step: script_frames_left_ = c.frames; return;  // popped when done
+      case view::ScriptCommand::Kind::Play:
+        play_ = PlayRun{Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(c.seconds)),
+                        c.seconds, sim_->frames()};
+        lag_s_ = 0;
+        return;  // popped when done
+      case view::ScriptCommand::Kind::Overlay: overlay_options_ = c.overlay; break;
+      case view::ScriptCommand::Kind::Drag: drag_first_solid(c.offset); break;
       case view::ScriptCommand::Kind::Method: set_method(c.method); break;
       case view::ScriptCommand::Kind::Side:
         twin_method_ = c.method;
@@ -393,7 +489,32 @@ class Viewer {
   void screenshot(const std::filesystem::path& file) {
     ensure_renderer();
     if (!renderer_) throw std::runtime_error("screenshot " + file.string() + ": the window has no size");
-    render::write_png(file, renderer_->render(cloth_view(), camera_.camera()));
+    render::write_png(file, renderer_->render(cloth_view(), camera_.camera(), update_overlay()));
+  }
+
+  /// A script's `drag`: the first solid that is not a plane, moved by `by` from where it is now.
+  void drag_first_solid(const Vec3& by) {
+    const std::vector<Solid>& solids = sim_->stepper().solids();
+    for (std::size_t k = 0; k < solids.size(); ++k)
+      if (!std::holds_alternative<Plane>(solids[k].shape.geometry)) {
+        drag_solid(k, sim_->stepper().solid_drag(k) + by);
+        return;
+      }
+    throw std::runtime_error("drag: the scene has no solid to drag (planes stay where they are)");
+  }
+
+  /// The frame rate of a `play`, on standard output: what the viewer manages on this machine.
+  void report_play() const {
+    const PlayRun& p = *play_;
+    const double drawn = static_cast<double>(std::max(p.drawn, 1L));
+    const long simulated = sim_->frames() - p.start_frame;
+    std::printf(
+        "drape view: played %.1f s: %.1f frames/s drawn (%.1f ms each: simulation %.1f, drawing %.1f), %ld frames "
+        "simulated (%.2f x real time), %zu vertices, render scale %.2f, %s\n",
+        p.seconds, static_cast<double>(p.drawn) / p.seconds, (p.sim_ms + p.draw_ms) / drawn, p.sim_ms / drawn,
+        p.draw_ms / drawn, simulated, static_cast<double>(simulated) * sim_->stepper().settings().dt / p.seconds,
+        sim_->state().size(), static_cast<double>(render_scale_), gl_renderer_.c_str());
+    std::fflush(stdout);
   }
 
   /// Real time: whole frames of dt while the simulation lags the wall clock (scaled by speed_).
@@ -420,6 +541,10 @@ class Viewer {
           case GLFW_KEY_1: set_method(ResponseMethod::Baseline); break;
           case GLFW_KEY_2: set_method(ResponseMethod::Proposed); break;
           case GLFW_KEY_3: set_method(ResponseMethod::Stable); break;
+          case GLFW_KEY_C: overlay_options_.contacts = !overlay_options_.contacts; break;
+          case GLFW_KEY_T: overlay_options_.search = !overlay_options_.search; break;
+          case GLFW_KEY_P: overlay_options_.penetration = !overlay_options_.penetration; break;
+          case GLFW_KEY_W: overlay_options_.wireframe = !overlay_options_.wireframe; break;
           case GLFW_KEY_ESCAPE: quit_ = true; break;
           default: break;
         }
@@ -427,22 +552,41 @@ class Viewer {
         if (ch == '?' || ch == 'h') help_ = !help_;
     }
     keys_.pressed.clear();
-    if (grab_depth_ && !io.MouseDown[ImGuiMouseButton_Left]) {
+    if (!io.MouseDown[ImGuiMouseButton_Left]) {
+      if (grab_depth_) sim_->release_grab();
       grab_depth_.reset();
-      sim_->release_grab();
+      solid_drag_.reset();
     }
     if (!io.WantCaptureMouse) {
       const float dx = io.MouseDelta.x, dy = io.MouseDelta.y;
       const render::Camera c = camera_.camera();
       const Vec3 forward = (c.target - c.eye).normalized();
       const Vec3 ray = camera_.ray(io.MousePos.x, io.MousePos.y, io.DisplaySize.x, io.DisplaySize.y);
+      // Where the ray meets the plane through the view at `depth` in front of the eye.
+      const auto at_depth = [&](float depth) -> Vec3 { return c.eye + (depth / ray.dot(forward)) * ray; };
       if (io.MouseClicked[ImGuiMouseButton_Left]) {
-        // A press on the cloth grabs its vertex there; anywhere else it starts an orbit.
-        grab_vertex_ = view::pick_point(sim_->state().x, c.eye, ray, kPickRadians);
-        if (grab_vertex_) grab_depth_ = (sim_->state().x[*grab_vertex_] - c.eye).dot(forward);
+        // With shift, a press on a solid takes hold of it; otherwise a press on the cloth grabs its
+        // vertex there; anywhere else it starts an orbit.
+        if (io.KeyShift) {
+          const float reach = 4.0f * (c.eye - c.target).norm();
+          if (const auto hit = view::pick_solid(sim_->stepper().solids(), c.eye, ray, reach)) {
+            const Vec3 point = c.eye + hit->distance * ray;
+            solid_drag_ = SolidDrag{hit->solid, point, (point - c.eye).dot(forward),
+                                    sim_->stepper().solid_drag(hit->solid)};
+          }
+        } else {
+          grab_vertex_ = view::pick_point(sim_->state().x, c.eye, ray, kPickRadians);
+          if (grab_vertex_) grab_depth_ = (sim_->state().x[*grab_vertex_] - c.eye).dot(forward);
+        }
       }
-      if (grab_depth_) sim_->grab(*grab_vertex_, c.eye + (*grab_depth_ / ray.dot(forward)) * ray);
-      else if (io.MouseDown[ImGuiMouseButton_Left]) camera_.orbit(dx, dy);
+      if (solid_drag_) {
+        const SolidDrag& d = *solid_drag_;
+        drag_solid(d.solid, d.start_offset + at_depth(d.depth) - d.start_point);
+      } else if (grab_depth_) {
+        sim_->grab(*grab_vertex_, at_depth(*grab_depth_));
+      } else if (io.MouseDown[ImGuiMouseButton_Left]) {
+        camera_.orbit(dx, dy);
+      }
       if (io.MouseDown[ImGuiMouseButton_Right] || io.MouseDown[ImGuiMouseButton_Middle])
         camera_.pan(dx, dy, io.DisplaySize.y);
       if (io.MouseWheel != 0.0f) camera_.zoom(io.MouseWheel);
@@ -467,16 +611,34 @@ class Viewer {
       return;
     }
     if (!renderer_ || renderer_->width() != w || renderer_->height() != h) {
-      renderer_ = std::make_unique<render::Renderer>(w, h);
+      renderer_ = std::make_unique<render::Renderer>(w, h, render::Palette{}, quality());
+      frames_drawn_ = 0;
       upload_solids();
     } else if (sim_->solids_move()) {
       upload_solids();
     }
   }
 
+  /// The overlays chosen, of the cloths as they are now; none when none is chosen.
+  const render::Overlay* update_overlay() {
+    if (!overlay_options_.any()) return nullptr;
+    overlay_.clear();
+    const float normal_length = 0.05f * bounds_.radius();
+    overlay_counts_ = view::build_overlay(sim_->topology(), sim_->state().x, sim_->stepper().contacts(),
+                                          sim_->stepper().solids(), overlay_options_, normal_length, Vec3::Zero(), overlay_);
+    if (twin_)
+      view::build_overlay(twin_->topology(), twin_->state().x, twin_->stepper().contacts(), twin_->stepper().solids(),
+                          overlay_options_, normal_length, twin_offset_, overlay_);
+    return &overlay_;
+  }
+
   void draw() {
     ensure_renderer();
-    if (renderer_) renderer_->draw(cloth_view(), camera_.camera());
+    if (renderer_) {
+      const render::Overlay* overlay = update_overlay();
+      if (render_scale_ < 1.0f) renderer_->draw_scaled(cloth_view(), camera_.camera(), overlay, render_scale_);
+      else renderer_->draw(cloth_view(), camera_.camera(), overlay);
+    }
     panel();
     if (help_) help();
     ImGui::Render();
@@ -487,7 +649,8 @@ class Viewer {
     ImGui::SetNextWindowPos(ImVec2(10, 10), ImGuiCond_FirstUseEver);
     ImGui::Begin("drape", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
     const FrameTimes& t = sim_->times();
-    ImGui::Text("%.0f frames/s (%.1f ms per drawn frame)", 1e3 / draw_ms_, draw_ms_);
+    ImGui::Text("%.0f frames/s (%.1f ms per drawn frame: simulation %.1f, drawing %.1f)", 1e3 / frame_ms_, frame_ms_,
+                sim_ms_, draw_ms_);
     ImGui::Text("simulation %.2f ms per frame: constraints %.2f, search %.2f, response %.2f", 1e3 * t.total_s,
                 1e3 * t.constraints_s, 1e3 * t.search_s, 1e3 * t.response_s);
     Stepper& stepper = sim_->stepper();
@@ -535,6 +698,27 @@ class Viewer {
     plot("jitter (m)", sim_->jitter());
     plot("penetration (m)", sim_->penetration());
     ImGui::Separator();
+    view::OverlayOptions& o = overlay_options_;
+    ImGui::Checkbox("contacts (c)", &o.contacts);
+    ImGui::SameLine();
+    ImGui::Checkbox("search (t)", &o.search);
+    ImGui::SameLine();
+    ImGui::Checkbox("penetrating (p)", &o.penetration);
+    ImGui::SameLine();
+    ImGui::Checkbox("wireframe (w)", &o.wireframe);
+    if (o.contacts)
+      ImGui::TextDisabled("%zu contacts: on faces blue, edges magenta, vertices yellow", overlay_counts_.contacts);
+    if (o.search)
+      ImGui::TextDisabled("triangles: %zu culled, %zu searched (yellow), %zu found (green)", overlay_counts_.culled,
+                          overlay_counts_.searched, overlay_counts_.found);
+    if (o.penetration) ImGui::TextDisabled("%zu vertices inside a solid (red)", overlay_counts_.penetrating);
+    ImGui::Checkbox("auto", &auto_scale_);
+    ImGui::SameLine();
+    ImGui::SliderFloat("render scale", &render_scale_, kMinRenderScale, 1.0f, "%.2f");
+    ImGui::SameLine();
+    if (ImGui::Checkbox("soft shadows", &soft_shadows_)) renderer_.reset();  // recompiled with them
+    ImGui::TextDisabled("OpenGL: %s%s", gl_renderer_.c_str(), software_ ? " (software)" : "");
+    ImGui::Separator();
     ImGui::InputText("##scene", path_field_.data(), path_field_.size());
     ImGui::SameLine();
     if (ImGui::Button("Open")) open_file(path_field_.data(), false);
@@ -562,6 +746,8 @@ class Viewer {
         {"space", "play / pause"},       {"right or .", "step one frame"},  {"s", "step one substep"},
         {"r", "reset"},                  {"b", "side by side with another response"},                  {"1 2 3", "baseline / proposed / stable"},
         {"left drag", "orbit (on the cloth: pull it)"},          {"right or middle drag", "pan"}, {"wheel", "zoom"},
+        {"shift + left drag", "move a solid (while playing: the cloth feels its velocity)"},
+        {"c t p w", "overlays: contacts, search, penetrating, wireframe"},
         {"? or h", "this help"},         {"esc", "quit"}};
     for (const auto& [key, what] : kShortcuts) {
       ImGui::TextUnformatted(key);
@@ -607,13 +793,21 @@ int view_command(const ViewArgs& a) {
   glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
   glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
   const std::string title = "drape view: " + scene.name;
-  GLFWwindow* window = glfwCreateWindow(a.width, a.height, title.c_str(), nullptr, nullptr);
+  GLFWwindow* window =
+      glfwCreateWindow(a.width.value_or(kWindow[0]), a.height.value_or(kWindow[1]), title.c_str(), nullptr, nullptr);
   if (window == nullptr) {
     std::fprintf(stderr, "drape view: cannot open an OpenGL 3.3 core window (install libgl1-mesa-dri)\n");
     glfwTerminate();
     return kExitFailure;
   }
   glfwMakeContextCurrent(window);
+  if (render::software_rendering() && !a.width && !a.height) {
+    glfwSetWindowSize(window, kSoftwareWindow[0], kSoftwareWindow[1]);
+    std::fprintf(stderr,
+                 "drape view: software OpenGL (%s): a %d x %d window with cheaper shadows and an automatic render "
+                 "scale, to keep near 60 frames/s (--width and --height choose another size)\n",
+                 render::renderer_name().c_str(), kSoftwareWindow[0], kSoftwareWindow[1]);
+  }
   glfwSwapInterval(script.empty() ? 1 : 0);  // a script runs as fast as it can
 
   // Before ImGui's backend installs its callbacks, which then chain to this one.
@@ -650,7 +844,8 @@ void add_view_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--set", args->overrides, "Override a scene field: KEY=VALUE (dotted path), repeatable");
   cmd->add_option("--method,-m", args->method, "Contact response to start with: baseline, proposed or stable");
   cmd->add_option("--script", args->script,
-                  "Commands, one a line: step N, method NAME, side NAME|off, screenshot FILE.png, quit (drives the viewer)");
+                  "Commands, one a line: step N, method NAME, side NAME|off, screenshot FILE.png, overlay LIST|off, "
+                  "play SECONDS, drag X,Y,Z, quit (drives the viewer)");
   cmd->add_option("--width", args->width, "Window width in pixels")->check(CLI::Range(64, 8192));
   cmd->add_option("--height", args->height, "Window height in pixels")->check(CLI::Range(64, 8192));
   cmd->final_callback([args, &exit_code] { exit_code = view_command(*args); });

@@ -3,6 +3,7 @@
 #define GL_GLEXT_PROTOTYPES
 #include <GL/glcorearb.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -13,7 +14,6 @@ namespace {
 
 using Mat4 = Eigen::Matrix4f;
 
-constexpr int kShadowSize = 2048;
 constexpr int kSamples = 4;  // MSAA: cloth edges and grid lines without stair steps
 
 const char* const kVertexShader = R"(#version 330 core
@@ -35,7 +35,8 @@ void main() {
 }
 )";
 
-const char* const kFragmentShader = R"(#version 330 core
+// Compiled after a first line "#version 330 core" and "#define SOFT_SHADOWS 0 or 1".
+const char* const kFragmentShader = R"(
 in vec3 v_position;
 in vec3 v_normal;
 in vec2 v_grid;
@@ -49,16 +50,20 @@ uniform sampler2DShadow u_shadow;
 out vec4 o_colour;
 
 // 3 x 3 percentage-closer filtering of the bilinearly compared shadow map: a soft edge instead of a
-// hard one, at a cost llvmpipe can bear.
+// hard one. Without SOFT_SHADOWS, the one bilinear comparison (a ninth of the texture reads).
 float light_visibility(vec3 n) {
   vec3 p = v_light.xyz / v_light.w * 0.5 + 0.5;
   if (any(lessThan(p, vec3(0.0))) || any(greaterThan(p, vec3(1.0)))) return 1.0;
   float bias = 0.0004 + 0.0015 * (1.0 - abs(dot(n, u_to_light)));
+#if SOFT_SHADOWS
   vec2 texel = 1.0 / vec2(textureSize(u_shadow, 0));
   float sum = 0.0;
   for (int i = -1; i <= 1; ++i)
     for (int j = -1; j <= 1; ++j) sum += texture(u_shadow, vec3(p.xy + 1.5 * vec2(i, j) * texel, p.z - bias));
   return sum / 9.0;
+#else
+  return texture(u_shadow, vec3(p.xy, p.z - bias));
+#endif
 }
 
 // Anti-aliased lines every `spacing` metres of the surface coordinates.
@@ -91,6 +96,28 @@ void main() { gl_Position = u_light_view_projection * vec4(a_position, 1.0); }
 
 const char* const kDepthFragmentShader = R"(#version 330 core
 void main() {}
+)";
+
+// Overlays: unlit colour; lines and triangles pulled towards the eye by u_depth_bias (of clip w).
+const char* const kOverlayVertexShader = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec4 a_colour;
+uniform mat4 u_view_projection;
+uniform float u_depth_bias;
+uniform float u_point_size;
+out vec4 v_colour;
+void main() {
+  v_colour = a_colour;
+  gl_Position = u_view_projection * vec4(a_position, 1.0);
+  gl_Position.z -= u_depth_bias * gl_Position.w;
+  gl_PointSize = u_point_size;
+}
+)";
+
+const char* const kOverlayFragmentShader = R"(#version 330 core
+in vec4 v_colour;
+out vec4 o_colour;
+void main() { o_colour = vec4(pow(v_colour.rgb, vec3(1.0 / 2.2)), v_colour.a); }
 )";
 
 GLuint compile(GLenum type, const char* source) {
@@ -158,6 +185,46 @@ Mat4 orthographic(float half, float near, float far) {
   return m;
 }
 
+/// An overlay batch on the GPU: interleaved position and colour (7 floats per vertex).
+struct GpuBatch {
+  GLuint vao = 0, vbo = 0;
+  GLsizei vertices = 0;
+  std::vector<float> data;  ///< staging, reused from draw to draw
+
+  GpuBatch() {
+    glGenVertexArrays(1, &vao);
+    glGenBuffers(1, &vbo);
+    glBindVertexArray(vao);
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    constexpr GLsizei stride = 7 * sizeof(float);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, nullptr);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(3 * sizeof(float)));
+    glBindVertexArray(0);
+  }
+  GpuBatch(const GpuBatch&) = delete;
+  GpuBatch& operator=(const GpuBatch&) = delete;
+  ~GpuBatch() {
+    glDeleteBuffers(1, &vbo);
+    glDeleteVertexArrays(1, &vao);
+  }
+
+  void draw(const Overlay::Batch& batch, GLenum mode) {
+    if (batch.positions.empty()) return;
+    data.clear();
+    for (std::size_t i = 0; i < batch.positions.size(); ++i) {
+      const Vec3& p = batch.positions[i];
+      const Eigen::Vector4f& c = batch.colours[i];
+      data.insert(data.end(), {p.x(), p.y(), p.z(), c.x(), c.y(), c.z(), c.w()});
+    }
+    glBindVertexArray(vao);
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(), GL_STREAM_DRAW);
+    glDrawArrays(mode, 0, static_cast<GLsizei>(batch.positions.size()));
+  }
+};
+
 /// A mesh on the GPU: interleaved position, normal, grid coordinate (8 floats per vertex).
 struct GpuMesh {
   GLuint vao = 0, vbo = 0, ebo = 0;
@@ -219,18 +286,20 @@ struct GpuMesh {
 }  // namespace
 
 struct Renderer::Gl {
-  GLuint shade = 0, depth = 0;
+  GLuint shade = 0, depth = 0, overlay = 0;
   GLuint shadow_fbo = 0, shadow_texture = 0;
   GLuint msaa_fbo = 0, msaa_colour = 0, msaa_depth = 0;
-  GLuint resolve_fbo = 0, resolve_colour = 0;
+  GLuint resolve_fbo = 0, resolve_colour = 0, resolve_depth = 0;  ///< also draw_stretched's target
   std::vector<GpuMesh> solids;
   GpuMesh cloth;
+  GpuBatch overlay_triangles, overlay_lines, overlay_points, overlay_on_top;
   Mat4 light_view_projection = Mat4::Identity();
   Vec3 to_light = Vec3(0.35f, 1.0f, 0.45f).normalized();
 
   ~Gl() {
     glDeleteProgram(shade);
     glDeleteProgram(depth);
+    glDeleteProgram(overlay);
     glDeleteFramebuffers(1, &shadow_fbo);
     glDeleteTextures(1, &shadow_texture);
     glDeleteFramebuffers(1, &msaa_fbo);
@@ -238,6 +307,7 @@ struct Renderer::Gl {
     glDeleteRenderbuffers(1, &msaa_depth);
     glDeleteFramebuffers(1, &resolve_fbo);
     glDeleteRenderbuffers(1, &resolve_colour);
+    glDeleteRenderbuffers(1, &resolve_depth);
   }
 
   GLint uniform(GLuint program, const char* name) const { return glGetUniformLocation(program, name); }
@@ -250,15 +320,31 @@ std::vector<DrawMesh> scene_meshes(const std::vector<Solid>& solids, const Aabb&
   return meshes;
 }
 
-Renderer::Renderer(int width, int height, Palette palette)
-    : gl_(std::make_unique<Gl>()), width_(width), height_(height), palette_(palette) {
+std::string renderer_name() {
+  const auto* name = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  return name ? name : "";
+}
+
+bool software_rendering() {
+  const std::string renderer = renderer_name();
+  for (const char* software : {"llvmpipe", "softpipe", "swrast", "Software Rasterizer"})
+    if (renderer.find(software) != std::string::npos) return true;
+  return false;
+}
+
+Renderer::Renderer(int width, int height, Palette palette, Quality quality)
+    : gl_(std::make_unique<Gl>()), width_(width), height_(height), palette_(palette), quality_(quality) {
   Gl& g = *gl_;
-  g.shade = link(kVertexShader, kFragmentShader);
+  const std::string fragment = std::string("#version 330 core\n#define SOFT_SHADOWS ") +
+                               (quality.soft_shadows ? "1" : "0") + kFragmentShader;
+  g.shade = link(kVertexShader, fragment.c_str());
   g.depth = link(kDepthVertexShader, kDepthFragmentShader);
+  g.overlay = link(kOverlayVertexShader, kOverlayFragmentShader);
+  const int shadow_size = quality.shadow_size;
 
   glGenTextures(1, &g.shadow_texture);
   glBindTexture(GL_TEXTURE_2D, g.shadow_texture);
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, kShadowSize, kShadowSize, 0, GL_DEPTH_COMPONENT, GL_FLOAT,
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, shadow_size, shadow_size, 0, GL_DEPTH_COMPONENT, GL_FLOAT,
                nullptr);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
@@ -288,9 +374,15 @@ Renderer::Renderer(int width, int height, Palette palette)
   glGenRenderbuffers(1, &g.resolve_colour);
   glBindRenderbuffer(GL_RENDERBUFFER, g.resolve_colour);
   glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
+  glGenRenderbuffers(1, &g.resolve_depth);
+  glBindRenderbuffer(GL_RENDERBUFFER, g.resolve_depth);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
   glGenFramebuffers(1, &g.resolve_fbo);
   glBindFramebuffer(GL_FRAMEBUFFER, g.resolve_fbo);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, g.resolve_colour);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, g.resolve_depth);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    throw std::runtime_error("OpenGL: the offscreen framebuffer is incomplete");
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }
 
@@ -315,7 +407,12 @@ void Renderer::set_shadow_region(const Aabb& bounds) {
   gl_->light_view_projection = orthographic(r, 0.0f, 4.0f * r) * look_at(c + 2.0f * r * gl_->to_light, c, Vec3::UnitY());
 }
 
-void Renderer::draw(const ClothView& cloth, const Camera& camera) {
+void Renderer::draw(const ClothView& cloth, const Camera& camera, const Overlay* overlay) {
+  draw_viewport(cloth, camera, overlay, width_, height_);
+}
+
+void Renderer::draw_viewport(const ClothView& cloth, const Camera& camera, const Overlay* overlay, int width,
+                             int height) {
   Gl& g = *gl_;
   const std::vector<Vec3> normals = vertex_normals(cloth.positions, cloth.triangles);
   g.cloth.upload(cloth.positions, normals, {}, cloth.triangles, GL_STREAM_DRAW);
@@ -327,7 +424,7 @@ void Renderer::draw(const ClothView& cloth, const Camera& camera) {
 
   // Pass 1: depth from the light. Slope-scaled offset against shadow acne on grazing surfaces.
   glBindFramebuffer(GL_FRAMEBUFFER, g.shadow_fbo);
-  glViewport(0, 0, kShadowSize, kShadowSize);
+  glViewport(0, 0, quality_.shadow_size, quality_.shadow_size);
   glClear(GL_DEPTH_BUFFER_BIT);
   glUseProgram(g.depth);
   glUniformMatrix4fv(g.uniform(g.depth, "u_light_view_projection"), 1, GL_FALSE, g.light_view_projection.data());
@@ -340,14 +437,14 @@ void Renderer::draw(const ClothView& cloth, const Camera& camera) {
 
   // Pass 2: shaded colour into the caller's framebuffer.
   glBindFramebuffer(GL_FRAMEBUFFER, static_cast<GLuint>(target));
-  glViewport(0, 0, width_, height_);
+  glViewport(0, 0, width, height);
   glClearColor(std::pow(palette_.background.x(), 1 / 2.2f), std::pow(palette_.background.y(), 1 / 2.2f),
                std::pow(palette_.background.z(), 1 / 2.2f), 1.0f);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   const float distance = (camera.eye - camera.target).norm();
   const float far = distance + 8.0f * std::max(bounds_.radius(), 0.5f);
   const Mat4 view_projection =
-      perspective(camera.fov_degrees, static_cast<float>(width_) / static_cast<float>(height_), 0.01f * distance, far) *
+      perspective(camera.fov_degrees, static_cast<float>(width) / static_cast<float>(height), 0.01f * distance, far) *
       look_at(camera.eye, camera.target, camera.up);
   glUseProgram(g.shade);
   glUniformMatrix4fv(g.uniform(g.shade, "u_view_projection"), 1, GL_FALSE, view_projection.data());
@@ -359,24 +456,67 @@ void Renderer::draw(const ClothView& cloth, const Camera& camera) {
   glUniform1i(g.uniform(g.shade, "u_shadow"), 0);
   const GLint front = g.uniform(g.shade, "u_front"), back = g.uniform(g.shade, "u_back"),
               gridded = g.uniform(g.shade, "u_gridded");
-  for (const GpuMesh& m : g.solids) {
-    const Vec3& colour = m.gridded ? palette_.ground : palette_.solid;
-    glUniform3fv(front, 1, colour.data());
-    glUniform3fv(back, 1, colour.data());
-    glUniform1i(gridded, m.gridded ? 1 : 0);
-    m.draw();
-  }
+  // Front to back, roughly (the cloth, the solids, the ground last): the depth test then rejects
+  // the hidden fragments before they are shaded, which a software rasterizer feels.
   glUniform3fv(front, 1, palette_.cloth_front.data());
   glUniform3fv(back, 1, palette_.cloth_back.data());
   glUniform1i(gridded, 0);
   g.cloth.draw();
+  for (const bool ground : {false, true})
+    for (const GpuMesh& m : g.solids) {
+      if (m.gridded != ground) continue;
+      const Vec3& colour = m.gridded ? palette_.ground : palette_.solid;
+      glUniform3fv(front, 1, colour.data());
+      glUniform3fv(back, 1, colour.data());
+      glUniform1i(gridded, m.gridded ? 1 : 0);
+      m.draw();
+    }
+  if (overlay && !overlay->empty()) draw_overlay(*overlay, view_projection);
   glBindVertexArray(0);
 }
 
-Image Renderer::render(const ClothView& cloth, const Camera& camera) {
+void Renderer::draw_overlay(const Overlay& overlay, const Eigen::Matrix4f& view_projection) {
+  Gl& g = *gl_;
+  glUseProgram(g.overlay);
+  glUniformMatrix4fv(g.uniform(g.overlay, "u_view_projection"), 1, GL_FALSE, view_projection.data());
+  glUniform1f(g.uniform(g.overlay, "u_point_size"), overlay.point_size);
+  const GLint bias = g.uniform(g.overlay, "u_depth_bias");
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+  glDepthMask(GL_FALSE);  // translucent marks do not hide one another
+  glUniform1f(bias, 2e-4f);
+  g.overlay_triangles.draw(overlay.triangles, GL_TRIANGLES);
+  glUniform1f(bias, 4e-4f);
+  g.overlay_lines.draw(overlay.lines, GL_LINES);
+  glEnable(GL_PROGRAM_POINT_SIZE);
+  g.overlay_points.draw(overlay.points, GL_POINTS);
+  glDisable(GL_DEPTH_TEST);
+  g.overlay_on_top.draw(overlay.on_top, GL_POINTS);
+  glDisable(GL_PROGRAM_POINT_SIZE);
+  glEnable(GL_DEPTH_TEST);
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
+}
+
+void Renderer::draw_scaled(const ClothView& cloth, const Camera& camera, const Overlay* overlay, float scale) {
+  Gl& g = *gl_;
+  const auto scaled = [scale](int size) { return std::clamp(static_cast<int>(std::lround(scale * static_cast<float>(size))), 1, size); };
+  const int w = scaled(width_), h = scaled(height_);
+  GLint target = 0;
+  glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
+  glBindFramebuffer(GL_FRAMEBUFFER, g.resolve_fbo);
+  draw_viewport(cloth, camera, overlay, w, h);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, g.resolve_fbo);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(target));
+  glBlitFramebuffer(0, 0, w, h, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT, GL_LINEAR);
+  glBindFramebuffer(GL_FRAMEBUFFER, static_cast<GLuint>(target));
+  glViewport(0, 0, width_, height_);
+}
+
+Image Renderer::render(const ClothView& cloth, const Camera& camera, const Overlay* overlay) {
   Gl& g = *gl_;
   glBindFramebuffer(GL_FRAMEBUFFER, g.msaa_fbo);
-  draw(cloth, camera);
+  draw(cloth, camera, overlay);
   glBindFramebuffer(GL_READ_FRAMEBUFFER, g.msaa_fbo);
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, g.resolve_fbo);
   glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT, GL_NEAREST);

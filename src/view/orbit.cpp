@@ -74,6 +74,26 @@ std::optional<std::size_t> pick_point(std::span<const Vec3> points, const Vec3& 
   return best;
 }
 
+std::optional<SolidHit> pick_solid(const std::vector<Solid>& solids, const Vec3& eye, const Vec3& direction,
+                                   float max_distance) {
+  constexpr int kSteps = 256;
+  const float hit = 1e-4f * max_distance;
+  std::optional<SolidHit> best;
+  for (std::size_t k = 0; k < solids.size(); ++k) {
+    if (std::holds_alternative<Plane>(solids[k].shape.geometry)) continue;
+    float t = 0.0f;
+    for (int step = 0; step < kSteps && t < max_distance; ++step) {
+      const float phi = solids[k].shape.sample(eye + t * direction).phi;
+      if (phi < hit) {
+        if (!best || t < best->distance) best = SolidHit{k, t};
+        break;
+      }
+      t += phi;  // a signed distance: no surface is nearer than phi
+    }
+  }
+  return best;
+}
+
 render::Aabb view_bounds(const std::vector<Solid>& solids, std::span<const Vec3> cloth) {
   render::Aabb b = render::bounds_of(cloth);
   for (const render::DrawMesh& m : render::tessellate(solids, b.center(), 1.0f))

@@ -1,5 +1,6 @@
 #include <drape/view/script.hpp>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -47,11 +48,54 @@ std::vector<ScriptCommand> parse_script(const std::string& text, const std::stri
       c.kind = ScriptCommand::Kind::Screenshot;
       if (argument.empty()) fail("screenshot needs a file name");
       c.file = argument;
+    } else if (verb == "overlay") {
+      c.kind = ScriptCommand::Kind::Overlay;
+      if (argument.empty()) fail("overlay needs a list (contacts,search,penetration,wireframe or all) or off");
+      if (argument != "off") {
+        std::istringstream names(argument);
+        for (std::string name; std::getline(names, name, ',');) {
+          const bool all = name == "all";
+          if (all || name == "contacts") c.overlay.contacts = true;
+          if (all || name == "search") c.overlay.search = true;
+          if (all || name == "penetration") c.overlay.penetration = true;
+          if (all || name == "wireframe") c.overlay.wireframe = true;
+          if (!all && name != "contacts" && name != "search" && name != "penetration" && name != "wireframe")
+            fail("unknown overlay '" + name + "' (contacts, search, penetration, wireframe, all)");
+        }
+      }
+    } else if (verb == "play") {
+      c.kind = ScriptCommand::Kind::Play;
+      std::size_t used = 0;
+      try {
+        c.seconds = std::stod(argument, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (argument.empty() || used != argument.size() || !(c.seconds > 0.0 && c.seconds <= 600.0))
+        fail("play needs a number of seconds in (0, 600], not '" + argument + "'");
+    } else if (verb == "drag") {
+      c.kind = ScriptCommand::Kind::Drag;
+      std::istringstream parts(argument);
+      std::string part;
+      int k = 0;
+      for (; k < 4 && std::getline(parts, part, ','); ++k) {
+        std::size_t used = 0;
+        float value = 0.0f;
+        try {
+          value = std::stof(part, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (k == 3 || part.empty() || used != part.size() || !std::isfinite(value)) k = 4;
+        else c.offset[k] = value;
+      }
+      if (k != 3) fail("drag needs an offset X,Y,Z in metres, not '" + argument + "'");
     } else if (verb == "quit") {
       if (!argument.empty()) fail("quit takes no argument");
       c.kind = ScriptCommand::Kind::Quit;
     } else {
-      fail("unknown command '" + verb + "' (step N, method NAME, side NAME|off, screenshot FILE, quit)");
+      fail("unknown command '" + verb +
+           "' (step N, method NAME, side NAME|off, screenshot FILE, overlay LIST|off, play SECONDS, drag X,Y,Z, quit)");
     }
     commands.push_back(std::move(c));
   }

@@ -38,4 +38,15 @@ render::Aabb view_bounds(const std::vector<Solid>& solids, std::span<const Vec3>
 std::optional<std::size_t> pick_point(std::span<const Vec3> points, const Vec3& eye, const Vec3& direction,
                                       float tolerance);
 
+struct SolidHit {
+  std::size_t solid = 0;
+  float distance = 0.0f;  ///< along the ray, to the surface
+};
+
+/// The nearest solid the ray from `eye` along the unit `direction` meets within `max_distance`, by
+/// sphere tracing the signed distances. Planes are left out: they are everywhere one looks, and a
+/// drag there orbits the camera.
+std::optional<SolidHit> pick_solid(const std::vector<Solid>& solids, const Vec3& eye, const Vec3& direction,
+                                   float max_distance);
+
 }  // namespace drape::view

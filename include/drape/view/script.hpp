@@ -5,9 +5,14 @@
 //   method NAME        switch the contact response (baseline, proposed, stable)
 //   side NAME | off    run a second sheet beside the first with response NAME, or stop it
 //   screenshot FILE    write the scene as drawn now to a PNG file
+//   overlay LIST | off show the overlays of LIST, comma-separated: contacts, search, penetration,
+//                      wireframe (or all), and hide the others
+//   play SECONDS       run in real time for SECONDS of wall time, then print the frame rate
+//   drag X,Y,Z         move the first solid that is not a plane by (X, Y, Z) m over one frame
 //   quit               close the viewer (exit 0)
 // Blank lines and lines starting with '#' are skipped.
 #include <drape/contact_response.hpp>
+#include <drape/view/overlay.hpp>
 
 #include <filesystem>
 #include <stdexcept>
@@ -23,8 +28,11 @@ class ScriptError : public std::runtime_error {
 };
 
 struct ScriptCommand {
-  enum class Kind { Step, Method, Side, Screenshot, Quit } kind = Kind::Quit;
+  enum class Kind { Step, Method, Side, Screenshot, Overlay, Play, Drag, Quit } kind = Kind::Quit;
   int frames = 0;                       ///< Step
+  double seconds = 0;                   ///< Play
+  OverlayOptions overlay;               ///< Overlay
+  Vec3 offset = Vec3::Zero();           ///< Drag
   ResponseMethod method = ResponseMethod::Proposed;  ///< Method, Side
   bool side_by_side = false;            ///< Side: on (with `method`) or off
   std::filesystem::path file;           ///< Screenshot
