@@ -679,6 +679,24 @@ class Viewer {
       const std::string name = std::string(to_string(m)) + "##twin";
       if (ImGui::RadioButton(name.c_str(), twin_method_ == m)) twin_method_ = m;
     }
+    // The sections below open on a click: closed, the panel leaves most of a small window to the
+    // scene (and costs a software rasterizer less).
+    if (ImGui::CollapsingHeader("step and contact settings")) step_settings();
+    if (ImGui::CollapsingHeader("plots", ImGuiTreeNodeFlags_DefaultOpen)) {
+      plot("jitter (m)", sim_->jitter());
+      plot("penetration (m)", sim_->penetration());
+    }
+    if (ImGui::CollapsingHeader("overlays and rendering")) rendering_settings();
+    if (ImGui::CollapsingHeader("scene file")) scene_file();
+    // Outside the sections: a reload that failed says so whatever is open.
+    if (!load_error_.empty()) ImGui::TextColored(ImVec4(1.0f, 0.4f, 0.3f, 1.0f), "%s", load_error_.c_str());
+    ImGui::TextDisabled("? for the shortcuts");
+    ImGui::End();
+  }
+
+  void step_settings() {
+    Stepper& stepper = sim_->stepper();
+    StepSettings& s = stepper.settings();
     ImGui::SliderInt("substeps", &s.substeps, 1, 50);
     ImGui::SliderInt("iterations", &s.iterations, 1, 50);
     ImGui::SliderInt("hierarchy levels", &s.hierarchy_levels, StepSettings::kHierarchyAuto, 8,
@@ -695,9 +713,9 @@ class Viewer {
       const std::string label = "friction: " + stepper.solids()[k].name + "##" + std::to_string(k);
       if (ImGui::SliderFloat(label.c_str(), &friction[k], 0.0f, 1.5f, "%.2f")) stepper.set_friction(k, friction[k]);
     }
-    plot("jitter (m)", sim_->jitter());
-    plot("penetration (m)", sim_->penetration());
-    ImGui::Separator();
+  }
+
+  void rendering_settings() {
     view::OverlayOptions& o = overlay_options_;
     ImGui::Checkbox("contacts (c)", &o.contacts);
     ImGui::SameLine();
@@ -718,15 +736,14 @@ class Viewer {
     ImGui::SameLine();
     if (ImGui::Checkbox("soft shadows", &soft_shadows_)) renderer_.reset();  // recompiled with them
     ImGui::TextDisabled("OpenGL: %s%s", gl_renderer_.c_str(), software_ ? " (software)" : "");
-    ImGui::Separator();
+  }
+
+  void scene_file() {
     ImGui::InputText("##scene", path_field_.data(), path_field_.size());
     ImGui::SameLine();
     if (ImGui::Button("Open")) open_file(path_field_.data(), false);
     ImGui::SameLine();
     ImGui::TextDisabled(file_.empty() ? "(built-in scene)" : "(reloads on change)");
-    if (!load_error_.empty()) ImGui::TextColored(ImVec4(1.0f, 0.4f, 0.3f, 1.0f), "%s", load_error_.c_str());
-    ImGui::TextDisabled("? for the shortcuts");
-    ImGui::End();
   }
 
   /// The last kPlotSamples substeps of one metric, scaled to their maximum, the latest value on top.
