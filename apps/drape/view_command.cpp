@@ -649,9 +649,9 @@ class Viewer {
     ImGui::SetNextWindowPos(ImVec2(10, 10), ImGuiCond_FirstUseEver);
     ImGui::Begin("drape", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
     const FrameTimes& t = sim_->times();
-    ImGui::Text("%.0f frames/s (%.1f ms per drawn frame: simulation %.1f, drawing %.1f)", 1e3 / frame_ms_, frame_ms_,
-                sim_ms_, draw_ms_);
-    ImGui::Text("simulation %.2f ms per frame: constraints %.2f, search %.2f, response %.2f", 1e3 * t.total_s,
+    ImGui::Text("%.0f frames/s: %.1f ms = simulating %.1f + drawing %.1f", 1e3 / frame_ms_, frame_ms_, sim_ms_,
+                draw_ms_);
+    ImGui::Text("a frame %.2f ms: constraints %.2f, search %.2f, response %.2f", 1e3 * t.total_s,
                 1e3 * t.constraints_s, 1e3 * t.search_s, 1e3 * t.response_s);
     Stepper& stepper = sim_->stepper();
     ImGui::Text("t = %.2f s (frame %ld)%s", stepper.time(), sim_->frames(), script_.empty() ? "" : "  [script]");
@@ -673,7 +673,7 @@ class Viewer {
     }
     ImGui::Text("(1, 2, 3)");
     bool side_by_side = twin_ != nullptr;
-    if (ImGui::Checkbox("side by side with (b)", &side_by_side)) set_side_by_side(side_by_side);
+    if (ImGui::Checkbox("beside it (b):", &side_by_side)) set_side_by_side(side_by_side);
     for (const ResponseMethod m : all_response_methods()) {
       ImGui::SameLine();
       const std::string name = std::string(to_string(m)) + "##twin";
@@ -682,7 +682,9 @@ class Viewer {
     // The sections below open on a click: closed, the panel leaves most of a small window to the
     // scene (and costs a software rasterizer less).
     if (ImGui::CollapsingHeader("step and contact settings")) step_settings();
-    if (ImGui::CollapsingHeader("plots", ImGuiTreeNodeFlags_DefaultOpen)) {
+    // Open from the start where the window leaves room for them beside the scene.
+    ImGui::SetNextItemOpen(ImGui::GetIO().DisplaySize.x >= 1000.0f, ImGuiCond_FirstUseEver);
+    if (ImGui::CollapsingHeader("plots")) {
       plot("jitter (m)", sim_->jitter());
       plot("penetration (m)", sim_->penetration());
     }
@@ -753,7 +755,7 @@ class Viewer {
     char overlay[64];
     std::snprintf(overlay, sizeof overlay, "now %.2e, max %.2e", static_cast<double>(latest), static_cast<double>(top));
     ImGui::PlotLines(label, samples.data(), static_cast<int>(samples.size()), 0, overlay, 0.0f,
-                     top > 0.0f ? top : 1e-6f, ImVec2(360, 60));
+                     top > 0.0f ? top : 1e-6f, ImVec2(300, 50));
   }
 
   void help() {
