@@ -171,6 +171,12 @@ if(DRAPE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
   add_test(NAME example_minimal COMMAND drape_example_minimal)
+  # find_package(drape) from outside the tree, against an installed copy.
+  add_test(NAME package_find_package COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_BINARY_DIR}/package-test
+    -DGENERATOR=${CMAKE_GENERATOR} -DCXX_COMPILER=${CMAKE_CXX_COMPILER} -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
+    "-DCXX_FLAGS=${CMAKE_CXX_FLAGS}" "-DLINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
+    -P ${PROJECT_SOURCE_DIR}/tests/package_test.cmake)
 endif()
 
 if(DRAPE_BUILD_FUZZERS)
@@ -184,9 +190,15 @@ if(DRAPE_BUILD_BENCHMARKS)
   endif()
 endif()
 
-# ---- CMake package: find_package(drape) gives drape::core and drape::io
+# ---- CMake package: find_package(drape) gives drape::core, drape::io, drape::render,
+# drape::report, drape::view and, where Bullet was found, drape::bullet.
 include(CMakePackageConfigHelpers)
-install(TARGETS drape_core drape_io EXPORT drapeTargets
+set(DRAPE_PACKAGE_TARGETS drape_core drape_io drape_render drape_report drape_view)
+set(DRAPE_PACKAGE_HAS_BULLET ${bullet_FOUND})
+if(bullet_FOUND)
+  list(APPEND DRAPE_PACKAGE_TARGETS drape_bullet)
+endif()
+install(TARGETS ${DRAPE_PACKAGE_TARGETS} EXPORT drapeTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/drape DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
