@@ -187,6 +187,17 @@ TEST(Stable, HoldsTheWrappedSheetOutsideTheSphere) {
   EXPECT_LE(table.metrics.max_penetration, 1e-4f) << "table: " << table.metrics.max_penetration << " m";
 }
 
+// The same at a coarse resolution and for one second: quick enough for the sanitizer suite, which
+// leaves the full runs above out.
+TEST(Stable, CoarseSheetEndsOutsideTheSphereAndTheTable) {
+  for (const char* name : {"sphere", "table"}) {
+    const io::RunResult r =
+        io::run_scene(scene(name, {"method=stable", "cloth.resolution=16", "duration=1.0"}), {});
+    EXPECT_LE(r.metrics.max_penetration, 1e-4f) << name << ": " << r.metrics.max_penetration << " m";
+    EXPECT_GT(r.substeps.back().contacts, 10u) << name << ": the sheet rests on the solid";
+  }
+}
+
 TEST(Stable, NoWorseThanProposedWhereProposedRests) {
   for (const char* name : {"plane", "incline", "incline_friction"}) {
     const io::RunResult& s = run(name, "stable");
