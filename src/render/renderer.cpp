@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -185,10 +186,23 @@ Mat4 orthographic(float half, float near, float far) {
   return m;
 }
 
+/// Describes interleaved float attributes of the given sizes, in order, to the bound vertex array
+/// and array buffer (locations 0, 1, ...).
+void interleaved_attributes(std::initializer_list<GLint> sizes) {
+  GLsizei stride = 0;
+  for (const GLint size : sizes) stride += size * static_cast<GLsizei>(sizeof(float));
+  GLuint location = 0;
+  std::size_t offset = 0;
+  for (const GLint size : sizes) {
+    glEnableVertexAttribArray(location);
+    glVertexAttribPointer(location++, size, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(offset));
+    offset += static_cast<std::size_t>(size) * sizeof(float);
+  }
+}
+
 /// An overlay batch on the GPU: interleaved position and colour (7 floats per vertex).
 struct GpuBatch {
   GLuint vao = 0, vbo = 0;
-  GLsizei vertices = 0;
   std::vector<float> data;  ///< staging, reused from draw to draw
 
   GpuBatch() {
@@ -196,11 +210,7 @@ struct GpuBatch {
     glGenBuffers(1, &vbo);
     glBindVertexArray(vao);
     glBindBuffer(GL_ARRAY_BUFFER, vbo);
-    constexpr GLsizei stride = 7 * sizeof(float);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, nullptr);
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(3 * sizeof(float)));
+    interleaved_attributes({3, 4});
     glBindVertexArray(0);
   }
   GpuBatch(const GpuBatch&) = delete;
@@ -238,13 +248,7 @@ struct GpuMesh {
     glBindVertexArray(vao);
     glBindBuffer(GL_ARRAY_BUFFER, vbo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
-    constexpr GLsizei stride = 8 * sizeof(float);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, nullptr);
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(3 * sizeof(float)));
-    glEnableVertexAttribArray(2);
-    glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(6 * sizeof(float)));
+    interleaved_attributes({3, 3, 2});
     glBindVertexArray(0);
   }
   GpuMesh(GpuMesh&& o) noexcept : vao(o.vao), vbo(o.vbo), ebo(o.ebo), indices(o.indices), gridded(o.gridded) {

@@ -1,10 +1,40 @@
 #include <drape/view/script.hpp>
 
+#include <charconv>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 namespace drape::view {
+namespace {
+
+/// The number `text` spells, all of it, and finite; none otherwise.
+template <class T>
+std::optional<T> parse_number(std::string_view text) {
+  T value{};
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || error != std::errc{} || end != text.data() + text.size()) return std::nullopt;
+  if constexpr (std::is_floating_point_v<T>)
+    if (!std::isfinite(value)) return std::nullopt;
+  return value;
+}
+
+/// "X,Y,Z": three numbers, nothing else.
+std::optional<Vec3> parse_vec3(const std::string& text) {
+  Vec3 v;
+  std::istringstream parts(text);
+  int k = 0;
+  for (std::string part; std::getline(parts, part, ',');) {
+    const std::optional<float> x = parse_number<float>(part);
+    if (k == 3 || !x) return std::nullopt;
+    v[k++] = *x;
+  }
+  if (k != 3 || text.back() == ',') return std::nullopt;
+  return v;
+}
+
+}  // namespace
 
 std::vector<ScriptCommand> parse_script(const std::string& text, const std::string& source) {
   std::vector<ScriptCommand> commands;
@@ -23,14 +53,9 @@ std::vector<ScriptCommand> parse_script(const std::string& text, const std::stri
     ScriptCommand c;
     if (verb == "step") {
       c.kind = ScriptCommand::Kind::Step;
-      std::size_t used = 0;
-      try {
-        c.frames = std::stoi(argument, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (argument.empty() || used != argument.size() || c.frames < 1)
-        fail("step needs a positive number of frames, not '" + argument + "'");
+      const std::optional<int> frames = parse_number<int>(argument);
+      if (!frames || *frames < 1) fail("step needs a positive number of frames, not '" + argument + "'");
+      c.frames = *frames;
     } else if (verb == "method") {
       c.kind = ScriptCommand::Kind::Method;
       const std::optional<ResponseMethod> m = parse_response_method(argument);
@@ -65,31 +90,15 @@ std::vector<ScriptCommand> parse_script(const std::string& text, const std::stri
       }
     } else if (verb == "play") {
       c.kind = ScriptCommand::Kind::Play;
-      std::size_t used = 0;
-      try {
-        c.seconds = std::stod(argument, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (argument.empty() || used != argument.size() || !(c.seconds > 0.0 && c.seconds <= 600.0))
+      const std::optional<double> seconds = parse_number<double>(argument);
+      if (!seconds || !(*seconds > 0.0 && *seconds <= 600.0))
         fail("play needs a number of seconds in (0, 600], not '" + argument + "'");
+      c.seconds = *seconds;
     } else if (verb == "drag") {
       c.kind = ScriptCommand::Kind::Drag;
-      std::istringstream parts(argument);
-      std::string part;
-      int k = 0;
-      for (; k < 4 && std::getline(parts, part, ','); ++k) {
-        std::size_t used = 0;
-        float value = 0.0f;
-        try {
-          value = std::stof(part, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (k == 3 || part.empty() || used != part.size() || !std::isfinite(value)) k = 4;
-        else c.offset[k] = value;
-      }
-      if (k != 3) fail("drag needs an offset X,Y,Z in metres, not '" + argument + "'");
+      const std::optional<Vec3> offset = parse_vec3(argument);
+      if (!offset) fail("drag needs an offset X,Y,Z in metres, not '" + argument + "'");
+      c.offset = *offset;
     } else if (verb == "quit") {
       if (!argument.empty()) fail("quit takes no argument");
       c.kind = ScriptCommand::Kind::Quit;
