@@ -4,13 +4,14 @@ include(GoogleTest)
 # Tests read shared data (meshes) from ../shared beside the checkout, and scenes from the project.
 set(DRAPE_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "The shared reference folder")
 
-# drape_test(NAME [OPENGL] SOURCES...). OPENGL: the test draws through Mesa, whose driver is
+# drape_test(NAME [OPENGL] [PREFIX P] SOURCES...). PREFIX starts each CTest name of the executable's
+# tests (`ctest -R P`). OPENGL: the test draws through Mesa, whose driver is
 # dlopen'ed and unloaded at exit, so LeakSanitizer reports the driver's allocations from an
 # "<unknown module>" that no suppression can name. Those tests run with leak detection off; every
 # other AddressSanitizer and UBSan check stays on, and the code they share with the other tests is
 # leak-checked there.
 function(drape_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 arg "OPENGL" "" "")
+  cmake_parse_arguments(PARSE_ARGV 1 arg "OPENGL" "PREFIX" "")
   add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE drape_io GTest::gtest_main drape_warnings)
   target_compile_definitions(${name} PRIVATE
@@ -19,10 +20,10 @@ function(drape_test name)
     DRAPE_BINARY_DIR="${PROJECT_BINARY_DIR}"
     DRAPE_BINARY="$<TARGET_FILE:drape>")
   if(arg_OPENGL)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${arg_PREFIX}" PROPERTIES ENVIRONMENT
                          "ASAN_OPTIONS=halt_on_error=1:abort_on_error=1:detect_leaks=0:strict_string_checks=1")
   else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${arg_PREFIX}")
   endif()
 endfunction()
 
@@ -40,7 +41,7 @@ drape_test(test_level_set test_level_set.cpp)
 drape_test(test_moving test_moving.cpp)
 drape_test(test_robustness test_robustness.cpp)
 drape_test(test_bench test_bench.cpp)
-drape_test(test_view OPENGL test_view.cpp)
+drape_test(test_view OPENGL PREFIX view: test_view.cpp)  # `ctest -R view` runs the viewer's tests
 target_link_libraries(test_view PRIVATE drape_view)
 if(TARGET drape_bullet)
   drape_test(test_bullet test_bullet.cpp)
