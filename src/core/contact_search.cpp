@@ -67,6 +67,7 @@ struct TriangleElement {
   Vec3 a, b, c;
   Vec3 project(const Vec3& q, Vec3& bary) const { return closest_point_on_triangle(q, a, b, c, bary); }
   Vec3 centroid() const { return (a + b + c) / 3.0f; }
+  float extent() const { return std::sqrt(std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()})); }
   /// A lower bound of phi over the triangle from phi at its corners: each corner's sphere of
   /// radius its longer edge holds the triangle, and phi is 1-Lipschitz.
   float phi_lower_bound(float phi_a, float phi_b, float phi_c) const {
@@ -92,6 +93,7 @@ struct SegmentElement {
     return p;
   }
   Vec3 centroid() const { return 0.5f * (a + b); }
+  float extent() const { return (b - a).norm(); }
   /// A lower bound of phi over the segment: at a point t of the way from a, phi is at least both
   /// phi_a - t L and phi_b - (1 - t) L, so at least their mean.
   float phi_lower_bound(float phi_a, float phi_b) const { return 0.5f * (phi_a + phi_b - (b - a).norm()); }
@@ -125,15 +127,30 @@ SurfacePoint descend(const S& shape, const E& element, const ContactSettings& se
     const SdfSample s = shape.sample(element.corner(k));
     if (s.phi < best.sdf.phi) best = {element.corner(k), corner_weights(k), s, 0};
   }
-  // Line search over the steps alpha, alpha/2, alpha/4, ... along -direction: halve while that
-  // lowers phi, then keep the best. Taking the first step that merely decreases phi crawls along
+  // Line search over the steps alpha, alpha/2, alpha/4, ... along -direction (alpha capped as
+  // below): halve while that lowers phi, then keep the best. Taking the first step that merely decreases phi crawls along
   // edges, since a step much longer than the distance to the medial axis (alpha = 1 m on a 0.25 m
   // sphere) lands on the far side and projects back to a point barely better than the start.
   constexpr int max_halvings = 20;
+  // The halvings run over the moves within the element from twice its extent (a longer step lands
+  // outside and projects onto the boundary, as a shorter one would: alpha = 1 m against elements
+  // of centimetres) down to 1e-4 of it (or the tolerance): nearer, phi changes by less than any
+  // contact uses. At a minimum of the element every step fails, so this span is the cost of
+  // finding that out.
+  const float longest_move = 2.0f * element.extent();
+  const float shortest_move = std::max(settings.descent_tolerance, 1e-4f * element.extent());
   auto line_search = [&](const Vec3& direction, SurfacePoint& next, Vec3& last_tried) {
-    float step = settings.descent_step;
+    last_tried = best.point;
+    const float across = element.tangential(direction).norm();  // move within the element per unit step
+    if (!(across > 0.0f)) return false;
+    // Where -direction lies in the element's normal cone at the point (a corner or an edge it
+    // points out of), the projection of every step is the point itself: nothing to search.
+    Vec3 unused;
+    const Vec3 nudged = element.project(best.point - (shortest_move / across) * direction, unused);
+    if ((nudged - best.point).norm() < 1e-3f * shortest_move) return false;
+    float step = std::min(settings.descent_step, longest_move / across);
     bool improving = false;
-    for (int k = 0; k < max_halvings; ++k, step *= 0.5f) {
+    for (int k = 0; k < max_halvings && step * across >= shortest_move; ++k, step *= 0.5f) {
       Vec3 bary;
       last_tried = element.project(best.point - step * direction, bary);
       const SdfSample s = shape.sample(last_tried);
@@ -167,6 +184,10 @@ SurfacePoint descend(const S& shape, const E& element, const ContactSettings& se
     auto stalled = [&] { return !improved || (next.point - best.point).norm() < settings.descent_tolerance; };
     for (; stalled() && size < bundle.size(); ++size) {
       bundle[size] = element.tangential(shape.sample(last_tried).grad);
+      // The gradient just across much the same as the last one: no ridge there, nothing new to try
+      // (the common case at a minimum, where this would only repeat the search that failed).
+      const Vec3& before = bundle[size - 1];
+      if (bundle[size].dot(before) >= 0.9f * bundle[size].norm() * before.norm()) break;
       const Vec3 d = shortest_in_hull(std::span<const Vec3>(bundle.data(), size + 1));
       if (d.squaredNorm() < 1e-12f) break;
       improved |= line_search(d.normalized(), next, last_tried);
