@@ -569,7 +569,14 @@ class Viewer {
         // vertex there; anywhere else it starts an orbit.
         if (io.KeyShift) {
           const float reach = 4.0f * (c.eye - c.target).norm();
-          if (const auto hit = view::pick_solid(sim_->stepper().solids(), c.eye, ray, reach)) {
+          const std::vector<Solid>& solids = sim_->stepper().solids();
+          std::optional<view::SolidHit> hit = view::pick_solid(solids, c.eye, ray, reach);
+          if (twin_) {
+            // The twin's solids are drawn shifted: the same ray from an eye shifted back meets them.
+            const auto twin_hit = view::pick_solid(solids, c.eye - twin_offset_, ray, reach);
+            if (twin_hit && (!hit || twin_hit->distance < hit->distance)) hit = twin_hit;
+          }
+          if (hit) {
             const Vec3 point = c.eye + hit->distance * ray;
             solid_drag_ = SolidDrag{hit->solid, point, (point - c.eye).dot(forward),
                                     sim_->stepper().solid_drag(hit->solid)};
