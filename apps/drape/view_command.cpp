@@ -469,7 +469,8 @@ class Viewer {
     switch (c.kind) {
       case view::ScriptCommand::Kind::Step: script_frames_left_ = c.frames; return;  // popped when done
       case view::ScriptCommand::Kind::Play:
-        play_ = PlayRun{Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(c.seconds)),
+        play_ = PlayRun{Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(c.seconds)),
                         c.seconds, sim_->frames()};
         lag_s_ = 0;
         return;  // popped when done
@@ -492,11 +493,11 @@ class Viewer {
     render::write_png(file, renderer_->render(cloth_view(), camera_.camera(), update_overlay()));
   }
 
-  /// A script's `drag`: the first solid that is not a plane, moved by `by` from where it is now.
+  /// A script's `drag`: the first draggable solid, moved by `by` from where it is now.
   void drag_first_solid(const Vec3& by) {
     const std::vector<Solid>& solids = sim_->stepper().solids();
     for (std::size_t k = 0; k < solids.size(); ++k)
-      if (!std::holds_alternative<Plane>(solids[k].shape.geometry)) {
+      if (view::draggable(solids[k])) {
         drag_solid(k, sim_->stepper().solid_drag(k) + by);
         return;
       }
@@ -632,7 +633,8 @@ class Viewer {
     overlay_.clear();
     const float normal_length = 0.05f * bounds_.radius();
     overlay_counts_ = view::build_overlay(sim_->topology(), sim_->state().x, sim_->stepper().contacts(),
-                                          sim_->stepper().solids(), overlay_options_, normal_length, Vec3::Zero(), overlay_);
+                                          sim_->stepper().solids(), overlay_options_, normal_length, Vec3::Zero(),
+                                          overlay_);
     if (twin_)
       view::build_overlay(twin_->topology(), twin_->state().x, twin_->stepper().contacts(), twin_->stepper().solids(),
                           overlay_options_, normal_length, twin_offset_, overlay_);

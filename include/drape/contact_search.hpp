@@ -4,7 +4,8 @@
 //
 // Per element: bounding-sphere culling, with spheres centred on the corners (radius: the corner's
 // longest edge), so the vertices' own samples decide it and culling costs no sample of its own
-// (phi is 1-Lipschitz: no point of the sphere is deeper than phi(centre) - radius), then the deepest point of the element in the solid,
+// (phi is 1-Lipschitz: no point of the sphere is deeper than phi(centre) - radius), then the
+// deepest point of the element in the solid,
 //   closed form where the solid has one (plane: lowest corner; sphere: closest point to the centre),
 //   projected gradient descent x_{i+1} = P(x_i - alpha grad phi(x_i)) otherwise.
 // The descent never increases phi: a step that would is halved (backtracking) until it does not,

@@ -67,7 +67,9 @@ struct TriangleElement {
   Vec3 a, b, c;
   Vec3 project(const Vec3& q, Vec3& bary) const { return closest_point_on_triangle(q, a, b, c, bary); }
   Vec3 centroid() const { return (a + b + c) / 3.0f; }
-  float extent() const { return std::sqrt(std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()})); }
+  float extent() const {
+    return std::sqrt(std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()}));
+  }
   /// A lower bound of phi over the triangle from phi at its corners: each corner's sphere of
   /// radius its longer edge holds the triangle, and phi is 1-Lipschitz.
   float phi_lower_bound(float phi_a, float phi_b, float phi_c) const {
@@ -128,9 +130,10 @@ SurfacePoint descend(const S& shape, const E& element, const ContactSettings& se
     if (s.phi < best.sdf.phi) best = {element.corner(k), corner_weights(k), s, 0};
   }
   // Line search over the steps alpha, alpha/2, alpha/4, ... along -direction (alpha capped as
-  // below): halve while that lowers phi, then keep the best. Taking the first step that merely decreases phi crawls along
-  // edges, since a step much longer than the distance to the medial axis (alpha = 1 m on a 0.25 m
-  // sphere) lands on the far side and projects back to a point barely better than the start.
+  // below): halve while that lowers phi, then keep the best. Taking the first step that merely
+  // decreases phi crawls along edges, since a step much longer than the distance to the medial
+  // axis (alpha = 1 m on a 0.25 m sphere) lands on the far side and projects back to a point
+  // barely better than the start.
   constexpr int max_halvings = 20;
   // The halvings run over the moves within the element from twice its extent (a longer step lands
   // outside and projects onto the boundary, as a shorter one would: alpha = 1 m against elements

@@ -293,7 +293,7 @@ struct Renderer::Gl {
   GLuint shade = 0, depth = 0, overlay = 0;
   GLuint shadow_fbo = 0, shadow_texture = 0;
   GLuint msaa_fbo = 0, msaa_colour = 0, msaa_depth = 0;
-  GLuint resolve_fbo = 0, resolve_colour = 0, resolve_depth = 0;  ///< also draw_stretched's target
+  GLuint resolve_fbo = 0, resolve_colour = 0, resolve_depth = 0;  ///< also draw_scaled's target
   std::vector<GpuMesh> solids;
   GpuMesh cloth;
   GpuBatch overlay_triangles, overlay_lines, overlay_points, overlay_on_top;
@@ -504,7 +504,9 @@ void Renderer::draw_overlay(const Overlay& overlay, const Eigen::Matrix4f& view_
 
 void Renderer::draw_scaled(const ClothView& cloth, const Camera& camera, const Overlay* overlay, float scale) {
   Gl& g = *gl_;
-  const auto scaled = [scale](int size) { return std::clamp(static_cast<int>(std::lround(scale * static_cast<float>(size))), 1, size); };
+  const auto scaled = [scale](int size) {
+    return std::clamp(static_cast<int>(std::lround(scale * static_cast<float>(size))), 1, size);
+  };
   const int w = scaled(width_), h = scaled(height_);
   GLint target = 0;
   glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);

@@ -74,13 +74,15 @@ std::optional<std::size_t> pick_point(std::span<const Vec3> points, const Vec3& 
   return best;
 }
 
+bool draggable(const Solid& solid) { return !std::holds_alternative<Plane>(solid.shape.geometry); }
+
 std::optional<SolidHit> pick_solid(const std::vector<Solid>& solids, const Vec3& eye, const Vec3& direction,
                                    float max_distance) {
   constexpr int kSteps = 256;
   const float hit = 1e-4f * max_distance;
   std::optional<SolidHit> best;
   for (std::size_t k = 0; k < solids.size(); ++k) {
-    if (std::holds_alternative<Plane>(solids[k].shape.geometry)) continue;
+    if (!draggable(solids[k])) continue;
     float t = 0.0f;
     for (int step = 0; step < kSteps && t < max_distance; ++step) {
       const float phi = solids[k].shape.sample(eye + t * direction).phi;

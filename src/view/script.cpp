@@ -5,6 +5,8 @@
 #include <fstream>
 #include <optional>
 #include <sstream>
+#include <string_view>
+#include <utility>
 
 namespace drape::view {
 namespace {
@@ -19,6 +21,13 @@ std::optional<T> parse_number(std::string_view text) {
     if (!std::isfinite(value)) return std::nullopt;
   return value;
 }
+
+/// The overlays by their script names (`all` sets every one).
+constexpr std::pair<std::string_view, bool OverlayOptions::*> kOverlays[] = {
+    {"contacts", &OverlayOptions::contacts},
+    {"search", &OverlayOptions::search},
+    {"penetration", &OverlayOptions::penetration},
+    {"wireframe", &OverlayOptions::wireframe}};
 
 /// "X,Y,Z": three numbers, nothing else.
 std::optional<Vec3> parse_vec3(const std::string& text) {
@@ -79,13 +88,13 @@ std::vector<ScriptCommand> parse_script(const std::string& text, const std::stri
       if (argument != "off") {
         std::istringstream names(argument);
         for (std::string name; std::getline(names, name, ',');) {
-          const bool all = name == "all";
-          if (all || name == "contacts") c.overlay.contacts = true;
-          if (all || name == "search") c.overlay.search = true;
-          if (all || name == "penetration") c.overlay.penetration = true;
-          if (all || name == "wireframe") c.overlay.wireframe = true;
-          if (!all && name != "contacts" && name != "search" && name != "penetration" && name != "wireframe")
-            fail("unknown overlay '" + name + "' (contacts, search, penetration, wireframe, all)");
+          bool known = false;
+          for (const auto& [overlay, option] : kOverlays)
+            if (name == "all" || name == overlay) {
+              c.overlay.*option = true;
+              known = true;
+            }
+          if (!known) fail("unknown overlay '" + name + "' (contacts, search, penetration, wireframe, all)");
         }
       }
     } else if (verb == "play") {

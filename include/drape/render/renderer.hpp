@@ -98,7 +98,6 @@ class Renderer {
 
   int width() const { return width_; }
   int height() const { return height_; }
-  const Quality& quality() const { return quality_; }
 
  private:
   struct Gl;  // OpenGL objects, kept out of this header so users need no GL headers

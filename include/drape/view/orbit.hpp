@@ -43,9 +43,12 @@ struct SolidHit {
   float distance = 0.0f;  ///< along the ray, to the surface
 };
 
-/// The nearest solid the ray from `eye` along the unit `direction` meets within `max_distance`, by
-/// sphere tracing the signed distances. Planes are left out: they are everywhere one looks, and a
-/// drag there orbits the camera.
+/// Whether a viewer moves the solid when asked to: every solid but a plane, which is everywhere one
+/// looks (a drag there orbits the camera).
+bool draggable(const Solid& solid);
+
+/// The nearest draggable solid the ray from `eye` along the unit `direction` meets within
+/// `max_distance`, by sphere tracing the signed distances.
 std::optional<SolidHit> pick_solid(const std::vector<Solid>& solids, const Vec3& eye, const Vec3& direction,
                                    float max_distance);
 
