@@ -9,8 +9,12 @@
 #include <type_traits>
 
 namespace drape {
+namespace {
 
-Vec3 closest_point_on_triangle(const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c, Vec3& bary) {
+// The projections are forced inline into the search loops: called, their Vec3 results go through
+// the stack and the next load stalls on that store (a quarter of an edge's search time).
+[[gnu::always_inline]] inline Vec3 project_on_triangle(const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c,
+                                                      Vec3& bary) {
   const Vec3 ab = b - a, ac = c - a, ap = q - a;
   const float d1 = ab.dot(ap), d2 = ac.dot(ap);
   if (d1 <= 0.0f && d2 <= 0.0f) {
@@ -53,28 +57,43 @@ Vec3 closest_point_on_triangle(const Vec3& q, const Vec3& a, const Vec3& b, cons
   return a + v * ab + w * ac;
 }
 
-Vec3 closest_point_on_segment(const Vec3& q, const Vec3& a, const Vec3& b, float& t) {
+[[gnu::always_inline]] inline Vec3 project_on_segment(const Vec3& q, const Vec3& a, const Vec3& b, float& t) {
   const Vec3 ab = b - a;
   const float len2 = ab.squaredNorm();
   t = len2 > 0.0f ? std::clamp((q - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
   return a + t * ab;
 }
 
+}  // namespace
+
+Vec3 closest_point_on_triangle(const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c, Vec3& bary) {
+  return project_on_triangle(q, a, b, c, bary);
+}
+
+Vec3 closest_point_on_segment(const Vec3& q, const Vec3& a, const Vec3& b, float& t) {
+  return project_on_segment(q, a, b, t);
+}
+
 namespace {
+
+/// gap > reach, for a reach given squared.
+inline bool clear_of(float gap, float reach_squared) { return gap > 0.0f && gap * gap > reach_squared; }
 
 /// A triangle or a segment: its corners and the projection P onto it.
 struct TriangleElement {
   Vec3 a, b, c;
-  Vec3 project(const Vec3& q, Vec3& bary) const { return closest_point_on_triangle(q, a, b, c, bary); }
+  [[gnu::always_inline]] Vec3 project(const Vec3& q, Vec3& bary) const { return project_on_triangle(q, a, b, c, bary); }
   Vec3 centroid() const { return (a + b + c) / 3.0f; }
   float extent() const {
     return std::sqrt(std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()}));
   }
-  /// A lower bound of phi over the triangle from phi at its corners: each corner's sphere of
-  /// radius its longer edge holds the triangle, and phi is 1-Lipschitz.
-  float phi_lower_bound(float phi_a, float phi_b, float phi_c) const {
-    const float ab = (b - a).norm(), bc = (c - b).norm(), ca = (a - c).norm();
-    return std::max({phi_a - std::max(ab, ca), phi_b - std::max(ab, bc), phi_c - std::max(bc, ca)});
+  /// Whether phi exceeds `band` all over the triangle, from phi at its corners: each corner's
+  /// sphere of radius its longer edge holds the triangle, and phi is 1-Lipschitz. Compared
+  /// squared, so culling takes no root.
+  bool beyond(float band, float phi_a, float phi_b, float phi_c) const {
+    const float ab = (b - a).squaredNorm(), bc = (c - b).squaredNorm(), ca = (a - c).squaredNorm();
+    return clear_of(phi_a - band, std::max(ab, ca)) || clear_of(phi_b - band, std::max(ab, bc)) ||
+           clear_of(phi_c - band, std::max(bc, ca));
   }
   /// The part of a direction that moves within the triangle's plane.
   Vec3 tangential(const Vec3& g) const {
@@ -88,17 +107,19 @@ struct TriangleElement {
 
 struct SegmentElement {
   Vec3 a, b;
-  Vec3 project(const Vec3& q, Vec3& bary) const {
+  [[gnu::always_inline]] Vec3 project(const Vec3& q, Vec3& bary) const {
     float t = 0;
-    const Vec3 p = closest_point_on_segment(q, a, b, t);
+    const Vec3 p = project_on_segment(q, a, b, t);
     bary = Vec3(1 - t, t, 0);
     return p;
   }
   Vec3 centroid() const { return 0.5f * (a + b); }
   float extent() const { return (b - a).norm(); }
-  /// A lower bound of phi over the segment: at a point t of the way from a, phi is at least both
-  /// phi_a - t L and phi_b - (1 - t) L, so at least their mean.
-  float phi_lower_bound(float phi_a, float phi_b) const { return 0.5f * (phi_a + phi_b - (b - a).norm()); }
+  /// Whether phi exceeds `band` all over the segment: at a point t of the way from a, phi is at
+  /// least both phi_a - t L and phi_b - (1 - t) L, so at least their mean.
+  bool beyond(float band, float phi_a, float phi_b) const {
+    return clear_of(phi_a + phi_b - 2.0f * band, (b - a).squaredNorm());
+  }
   /// The part of a direction that moves along the segment.
   Vec3 tangential(const Vec3& g) const {
     const Vec3 u = b - a;
@@ -115,14 +136,14 @@ Vec3 corner_weights(int k) { return Vec3::Unit(k); }
 Vec3 shortest_in_hull(std::span<const Vec3> g) {
   Vec3 unused;
   float t = 0.0f;
-  return g.size() == 2 ? closest_point_on_segment(Vec3::Zero(), g[0], g[1], t)
-                       : closest_point_on_triangle(Vec3::Zero(), g[0], g[1], g[2], unused);
+  return g.size() == 2 ? project_on_segment(Vec3::Zero(), g[0], g[1], t)
+                       : project_on_triangle(Vec3::Zero(), g[0], g[1], g[2], unused);
 }
 
 /// Projected gradient descent x <- P(x - step grad phi(x)) with a halving line search; phi never increases.
 /// Starts from the deepest of the corners and the centroid, so it is never worse than a vertex test.
 template <class S, class E>
-SurfacePoint descend(const S& shape, const E& element, const ContactSettings& settings) {
+[[gnu::noinline]] SurfacePoint descend(const S& shape, const E& element, const ContactSettings& settings) {
   SurfacePoint best{element.centroid(), Vec3::Constant(1.0f / E::corners), shape.sample(element.centroid()), 0};
   if constexpr (E::corners == 2) best.bary.z() = 0.0f;
   for (int k = 0; k < E::corners; ++k) {
@@ -210,7 +231,7 @@ constexpr bool has_closed_form = std::is_same_v<S, TypedShape<Plane>> || std::is
 /// Deepest point in closed form: a plane is linear, so its minimum over an element is at the lowest
 /// corner; a sphere's phi grows with the distance to its centre, so it is the closest point to it.
 template <class S, class E>
-SurfacePoint closed_form(const S& shape, const E& element) {
+[[gnu::always_inline]] inline SurfacePoint closed_form(const S& shape, const E& element) {
   if constexpr (std::is_same_v<S, TypedShape<Plane>>) {
     SurfacePoint best{element.a, corner_weights(0), shape.sample(element.a), 0};
     for (int k = 1; k < E::corners; ++k) {
@@ -233,46 +254,46 @@ SurfacePoint deepest(const S& shape, const E& element, const ContactSettings& se
   return descend(shape, element, settings);
 }
 
-/// Search counters of one chunk, added to the totals once per chunk.
-struct LocalStats {
-  std::size_t culled = 0, searched = 0, in_contact = 0, iterations = 0;
+/// What the search did with one element: returned by value, so a chunk's counters stay in
+/// registers (counted through a reference, they were a store and a load per element).
+struct ElementResult {
+  SlotState state;
+  bool in_contact = false;
+  int iterations = 0;
 };
 
-/// Searches one element whose phi is at least `phi_bound` everywhere (culled when that is beyond
-/// the contact band); when it is found, its contact is written to `out`.
+/// Searches one element (unless `culled`: its bounding spheres are beyond the contact band); when
+/// it is found, its contact is written to `out`.
 template <class S, class E>
-SlotState search_element(const S& shape, const E& element, float phi_bound, const ContactSettings& settings,
-                         LocalStats& stats, Contact& out) {
-  if (phi_bound > settings.thickness + settings.margin) {
-    ++stats.culled;
-    return SlotState::Culled;
-  }
-  ++stats.searched;
+ElementResult search_element(const S& shape, const E& element, bool culled, const ContactSettings& settings,
+                             Contact& out) {
+  if (culled) return {SlotState::Culled};
   const SurfacePoint p = deepest(shape, element, settings);
-  stats.iterations += static_cast<std::size_t>(p.iterations);
   const float depth = settings.thickness - p.sdf.phi;
-  if (depth <= -settings.margin) return SlotState::Searched;
-  if (depth > 0.0f) ++stats.in_contact;
+  if (depth <= -settings.margin) return {SlotState::Searched, false, p.iterations};
   out = {p.bary, p.sdf.grad, depth, p.point};
-  return SlotState::Found;
+  return {SlotState::Found, depth > 0.0f, p.iterations};
 }
 
 struct AtomicStats {
   std::atomic<std::size_t> culled{0}, searched{0}, in_contact{0}, iterations{0};
-  void add(const LocalStats& s) {
-    culled += s.culled;
-    searched += s.searched;
-    in_contact += s.in_contact;
-    iterations += s.iterations;
-  }
 };
 
+/// Runs per_element(e) -> ElementResult over [0, count) in parallel chunks, counting once per chunk.
 template <class F>
 void parallel_elements(std::size_t count, F&& per_element, AtomicStats& totals) {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 512), [&](const auto& range) {
-    LocalStats local;
-    for (std::size_t e = range.begin(); e != range.end(); ++e) per_element(e, local);
-    totals.add(local);
+    std::size_t culled = 0, in_contact = 0, iterations = 0;
+    for (std::size_t e = range.begin(); e != range.end(); ++e) {
+      const ElementResult r = per_element(e);
+      culled += r.state == SlotState::Culled;
+      in_contact += r.in_contact;
+      iterations += static_cast<std::size_t>(r.iterations);
+    }
+    totals.culled += culled;
+    totals.searched += range.size() - culled;
+    totals.in_contact += in_contact;
+    totals.iterations += iterations;
   });
 }
 
@@ -318,37 +339,44 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
       // Every vertex is sampled once: its own contact, and the bound that culls the elements around it.
       SlotState* vertex_state = out.vertices.state.data() + s * nv;
       Contact* vertices = out.vertices.contacts.data() + s * nv;
-      parallel_elements(topology.vertex_count, [&](std::size_t i, LocalStats& local) {
+      if (nv == 0) {  // no vertex contacts: the samples only cull
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, topology.vertex_count, 512), [&](const auto& range) {
+          for (std::size_t i = range.begin(); i != range.end(); ++i) phi[i] = shape.phi(x[i]);
+        });
+      } else parallel_elements(nv, [&](std::size_t i) -> ElementResult {
         const SdfSample sdf = shape.sample(x[i]);
         phi[i] = sdf.phi;
-        if (nv == 0) return;
         const float depth = settings.thickness - sdf.phi;
-        ++local.searched;
         const bool found = depth > -settings.margin;
         vertex_state[i] = found ? SlotState::Found : SlotState::Searched;
         if (found) {
           vertices[i] = {Vec3::UnitX(), sdf.grad, depth, x[i]};
           touch(i);
         }
-        if (depth > 0.0f) ++local.in_contact;
+        return {vertex_state[i], depth > 0.0f};
       }, totals);
       SlotState* face_state = out.faces.state.data() + s * nf;
       Contact* faces = out.faces.contacts.data() + s * nf;
-      parallel_elements(nf, [&](std::size_t f, LocalStats& local) {
+      const float band = settings.thickness + settings.margin;
+      parallel_elements(nf, [&](std::size_t f) {
         const Triangle& t = topology.triangles[f];
         const TriangleElement element{x[t[0]], x[t[1]], x[t[2]]};
-        face_state[f] = search_element(shape, element, element.phi_lower_bound(phi[t[0]], phi[t[1]], phi[t[2]]),
-                                       settings, local, faces[f]);
-        if (face_state[f] == SlotState::Found) touch(t[0], t[1], t[2]);
+        const ElementResult r = search_element(
+            shape, element, element.beyond(band, phi[t[0]], phi[t[1]], phi[t[2]]), settings, faces[f]);
+        face_state[f] = r.state;
+        if (r.state == SlotState::Found) touch(t[0], t[1], t[2]);
+        return r;
       }, totals);
       SlotState* edge_state = out.edges.state.data() + s * ne;
       Contact* edges = out.edges.contacts.data() + s * ne;
-      parallel_elements(ne, [&](std::size_t e, LocalStats& local) {
+      parallel_elements(ne, [&](std::size_t e) {
         const Edge& ed = topology.edges[e];
         const SegmentElement element{x[ed[0]], x[ed[1]]};
-        edge_state[e] = search_element(shape, element, element.phi_lower_bound(phi[ed[0]], phi[ed[1]]), settings,
-                                       local, edges[e]);
-        if (edge_state[e] == SlotState::Found) touch(ed[0], ed[1]);
+        const ElementResult r =
+            search_element(shape, element, element.beyond(band, phi[ed[0]], phi[ed[1]]), settings, edges[e]);
+        edge_state[e] = r.state;
+        if (r.state == SlotState::Found) touch(ed[0], ed[1]);
+        return r;
       }, totals);
     });
   }
