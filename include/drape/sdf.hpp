@@ -68,7 +68,7 @@ inline float sign_of(float v) { return v < 0.0f ? -1.0f : 1.0f; }
 /// Unit vector of v, or `fallback` where v has no direction.
 [[gnu::always_inline]] inline Vec3 direction_or(const Vec3& v, const Vec3& fallback) {
   const float n = v.norm();
-  return n > 0.0f ? Vec3(v / n) : fallback;
+  return n > 0.0f ? Vec3(v * (1.0f / n)) : fallback;  // one division, not three
 }
 /// Radial unit vector in the local xz plane (axis of revolution y).
 inline Vec3 radial_xz(const Vec3& x) { return direction_or(Vec3(x.x(), 0.0f, x.z()), Vec3::UnitX()); }

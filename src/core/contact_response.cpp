@@ -106,11 +106,13 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
         vc.friction = 0.0f;
         continue;
       }
-      vc.dp = acc.dp / static_cast<float>(acc.count);
+      // Reciprocals, then products: three divisions where there were nine.
+      vc.dp = acc.dp * (1.0f / static_cast<float>(acc.count));
       const float nn = acc.normal.norm();
-      vc.normal = nn > 0.0f ? Vec3(acc.normal / nn) : Vec3::UnitY();
-      vc.friction = acc.friction / acc.weight;
-      vc.surface_velocity = acc.surface_velocity / acc.weight;
+      vc.normal = nn > 0.0f ? Vec3(acc.normal * (1.0f / nn)) : Vec3::UnitY();
+      const float per_weight = 1.0f / acc.weight;
+      vc.friction = acc.friction * per_weight;
+      vc.surface_velocity = acc.surface_velocity * per_weight;
     }
   });
 }
@@ -124,18 +126,20 @@ std::size_t apply_response(ResponseMethod method, float dt_s, std::span<const Ve
           const VertexCorrection& c = corrections[i];
           if (c.contributions == 0) continue;
           ++corrected;
-          const Vec3 v_c = c.dp / dt_s;
+          const Vec3 v_c = c.dp * (1.0f / dt_s);
           const Vec3& n = c.normal;
-          Vec3 vi = v[i] - c.surface_velocity;  // relative to the solid's surface
-          // Proposed (and stable): keep only the tangential part, v = v_t + v_c.
-          if (method != ResponseMethod::Baseline) vi -= vi.dot(n) * n;
+          const Vec3 vi = v[i] - c.surface_velocity;  // relative to the solid's surface
+          // One split for both: v = v_n n + v_t. Proposed (and stable) keep only v_t, the baseline
+          // adds v_n back, so the paper's response costs no more than the previous one.
+          const float v_n = vi.dot(n);
+          const Vec3 v_t = vi - v_n * n;
           // Coulomb friction: the normal impulse of this substep is |v_c|, so the tangential
           // velocity may change by at most mu |v_c| (static when it would stop, kinetic otherwise).
-          const Vec3 v_t = vi - vi.dot(n) * n;
           const float vt_len = v_t.norm();
           const float max_change = c.friction * v_c.norm();
-          vi -= vt_len <= max_change ? v_t : Vec3(v_t * (max_change / vt_len));
-          v[i] = vi + v_c + c.surface_velocity;
+          const Vec3 kept = vt_len <= max_change ? Vec3::Zero() : Vec3(v_t * (1.0f - max_change / vt_len));
+          const Vec3 response = kept + v_c + c.surface_velocity;
+          v[i] = method == ResponseMethod::Baseline ? Vec3(response + v_n * n) : response;
         }
         return corrected;
       },
