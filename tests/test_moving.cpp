@@ -152,6 +152,23 @@ void expect_drapes(const std::string& mesh) {
 TEST(MeshScene, SheetDrapesOverTheBunny) { expect_drapes("stanford-bunny.obj"); }
 TEST(MeshScene, SheetDrapesOverSpot) { expect_drapes("spot.obj"); }
 
+// Issue 8 on mesh solids: where the paper's response lets the sheet sink into the bunny's ears and
+// spot's head (the stretch pulls the wrapped vertices back in every substep), `stable` holds it
+// outside: its contacts inside the solve keep the search's plane where the field's normal turns
+// (docs/contact.md). The full 32 x 32 scene to t = 1.5 s (penetration counts from 0.5 s).
+TEST(MeshScene, StableHoldsTheSheetOutsideTheBunnyAndSpotWhereProposedSinksIn) {
+  for (const char* mesh : {"stanford-bunny.obj", "spot.obj"}) {
+    auto penetration = [&](const char* method) {
+      const io::Scene s = scene("mesh", {"solids.0.file=" + (kMeshes / mesh).string(), "solids.0.holes=fill",
+                                         "duration=1.5", std::string("method=") + method});
+      return io::run_scene(s, {}).metrics.max_penetration;
+    };
+    const float stable = penetration("stable"), proposed = penetration("proposed");
+    EXPECT_LE(stable, 1e-4f) << mesh << ": stable " << stable << " m, proposed " << proposed << " m";
+    EXPECT_GT(proposed, 1e-3f) << mesh << ": proposed " << proposed << " m (the contrast docs/contact.md states)";
+  }
+}
+
 TEST(MeshScene, ShippedTorusKnotScene) {
   const io::Scene s = scene("mesh", {"solids.0.file=" DRAPE_BINARY_DIR "/meshes/torus_knot.obj", "duration=0.6"});
   ASSERT_TRUE(std::holds_alternative<LevelSet>(s.solids[0].shape.geometry));

@@ -113,7 +113,8 @@ class Stepper {
   HierarchySolver hierarchy_;  ///< rebuilt only when the levels or iterations in use change (a viewer's)
   int hierarchy_levels_ = 0, hierarchy_iterations_ = 0;
   void update_hierarchy();
-  void project_contacts_on_p(ClothState& state);  ///< stable: contacts inside the constraint solve
+  /// stable: contacts inside the constraint solve, their solids moved `elapsed` seconds since taken.
+  void project_contacts_on_p(ClothState& state, float elapsed);
   float speculative_margin(const ClothState& state) const;
   SubstepStats stats_;
 };

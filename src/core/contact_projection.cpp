@@ -15,20 +15,42 @@ struct VertexList {
   std::array<Index, 1> operator[](std::size_t i) const { return {static_cast<Index>(i)}; }
 };
 
+/// cos 25 degrees: how far the normal may turn from the search's within one substep's solve.
+/// Measured (docs/contact.md): 0 or 0.5 still push the cloth through the bunny's ears; 0.9 to 0.98
+/// hold both meshes and the table alike; always the plane (no re-sampling) lets the table's
+/// sheet tremble where it wraps the box's edge.
+constexpr float kSameFacing = 0.9f;
+
 template <class Elements, class Shape>
-void reevaluate(const Shape& shape, const Elements& elements, std::span<const Vec3> p, float thickness,
-                const SlotState* state, Contact* slots) {
+void carry(const Solid& solid, const Shape& shape, const Elements& elements, std::span<const Vec3> p, float elapsed,
+           float thickness, const SlotState* state, Contact* slots) {
+  const bool moving = elapsed > 0.0f && (!solid.velocity.linear.isZero(0.0f) || !solid.velocity.angular.isZero(0.0f));
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, elements.size(), 1024), [&](const auto& range) {
     for (std::size_t e = range.begin(); e != range.end(); ++e) {
       if (state[e] != SlotState::Found) continue;
       Contact& c = slots[e];
-      c.point = Vec3::Zero();
+      Vec3 point = Vec3::Zero();
       const auto corners = elements[e];
       for (std::size_t k = 0; k < corners.size(); ++k)
-        c.point += c.weights[static_cast<Eigen::Index>(k)] * p[corners[k]];
-      const SdfSample s = shape.sample(c.point);
-      c.depth = thickness - s.phi;
-      c.normal = s.grad;
+        point += c.weights[static_cast<Eigen::Index>(k)] * p[corners[k]];
+      // The field at the moved point where it still faces the way the contact did (round a box's
+      // edge the normal turns with the surface); where it has turned further, the contact's own
+      // plane, carried with the solid, holds instead: the point crossed the medial axis of a thin
+      // part (a bunny's ear, where the field would push it through), or a level set's gradient
+      // jumped between cells.
+      const SdfSample sample = shape.sample(point);
+      if (sample.grad.dot(c.normal) > kSameFacing) {
+        c.depth = thickness - sample.phi;
+        c.normal = sample.grad;
+      } else {
+        Vec3 surface = c.point;
+        if (moving) {
+          surface += elapsed * solid.surface_velocity(c.point);
+          c.normal = (c.normal + elapsed * solid.velocity.angular.cross(c.normal)).normalized();
+        }
+        c.depth -= c.normal.dot(point - surface);
+      }
+      c.point = point;
     }
   });
 }
@@ -36,19 +58,20 @@ void reevaluate(const Shape& shape, const Elements& elements, std::span<const Ve
 }  // namespace
 
 void reevaluate_contacts(const ClothTopology& topology, std::span<const Vec3> p, const std::vector<Solid>& solids,
-                         float thickness, ContactSet& contacts) {
+                         float thickness, float elapsed, ContactSet& contacts) {
   const std::size_t ns = contacts.solid_count;
   if (ns == 0) return;
   const std::size_t nf = contacts.faces.size() / ns, ne = contacts.edges.size() / ns,
                     nv = contacts.vertices.size() / ns;
   for (std::size_t s = 0; s < ns; ++s) {
-    solids[s].shape.visit([&](const auto& shape) {
-      if (nf > 0) reevaluate(shape, topology.triangles, p, thickness, contacts.faces.state.data() + s * nf,
-                                contacts.faces.contacts.data() + s * nf);
-      if (ne > 0) reevaluate(shape, topology.edges, p, thickness, contacts.edges.state.data() + s * ne,
-                                contacts.edges.contacts.data() + s * ne);
-      if (nv > 0) reevaluate(shape, VertexList{nv}, p, thickness, contacts.vertices.state.data() + s * nv,
-                                contacts.vertices.contacts.data() + s * nv);
+    const Solid& solid = solids[s];
+    solid.shape.visit([&](const auto& shape) {
+      if (nf > 0) carry(solid, shape, topology.triangles, p, elapsed, thickness, contacts.faces.state.data() + s * nf,
+                        contacts.faces.contacts.data() + s * nf);
+      if (ne > 0) carry(solid, shape, topology.edges, p, elapsed, thickness, contacts.edges.state.data() + s * ne,
+                        contacts.edges.contacts.data() + s * ne);
+      if (nv > 0) carry(solid, shape, VertexList{nv}, p, elapsed, thickness, contacts.vertices.state.data() + s * nv,
+                        contacts.vertices.contacts.data() + s * nv);
     });
   }
 }

@@ -96,8 +96,8 @@ void Stepper::update_hierarchy() {
   hierarchy_ = HierarchySolver(topology_, levels, hierarchy_iterations_);
 }
 
-void Stepper::project_contacts_on_p(ClothState& s) {
-  reevaluate_contacts(topology_, s.p, solids_, settings_.contact.thickness, contacts_);
+void Stepper::project_contacts_on_p(ClothState& s, float elapsed) {
+  reevaluate_contacts(topology_, s.p, solids_, settings_.contact.thickness, elapsed, contacts_);
   gather_corrections(topology_, s.inv_mass, contacts_, solids_, corrections_);
   project_contacts(corrections_, s.x, s.p, settings_.substep_dt());
 }
@@ -135,7 +135,8 @@ void Stepper::substep(ClothState& s) {
       for (int k = 0; k < hierarchy_iterations_; ++k)
         project_group(topology_.stretch, s.p, s.inv_mass, settings_.stretch_compliance, h, stretch_lambda_);
     }
-    if (stable) project_contacts_on_p(s);  // solved last, so the substep ends outside the solids
+    // Solved last, so the substep ends outside the solids; the solids moved over this substep once.
+    if (stable) project_contacts_on_p(s, it == 0 ? h : 0.0f);
   }
   stats_.constraints_s = seconds_since(t0);
 
