@@ -1,0 +1,80 @@
+// The `stable` response's contacts inside the solve (contact_projection.hpp): a contact found by the
+// search is taken to the element's moved point, re-sampled while the field there faces the way the
+// contact did, and solved against the search's plane (carried with its solid) where it does not.
+#include <drape/contact_projection.hpp>
+
+#include <gtest/gtest.h>
+
+using namespace drape;
+
+namespace {
+
+constexpr float kThickness = 0.002f;
+
+/// One triangle whose corner 0 is at `corner` and whose others are far above; vertex contacts only.
+struct OneVertex {
+  ClothMesh mesh;
+  ClothTopology topology;
+  ContactSet contacts;
+  explicit OneVertex(const Vec3& corner, const std::vector<Solid>& solids) {
+    mesh.positions = {corner, corner + Vec3(0.1f, 1.0f, 0.0f), corner + Vec3(0.0f, 1.0f, 0.1f)};
+    mesh.triangles = {{0, 1, 2}};
+    topology = build_topology(mesh);
+    ContactSettings settings;
+    settings.faces = settings.edges = false;
+    SearchStats stats;
+    find_contacts(topology, mesh.positions, solids, settings, contacts, stats);
+  }
+  /// Moves corner 0 to `to` and re-evaluates, the solids having moved for `elapsed` seconds.
+  const Contact& move(const Vec3& to, const std::vector<Solid>& solids, float elapsed) {
+    std::vector<Vec3> p = mesh.positions;
+    p[0] = to;
+    reevaluate_contacts(topology, p, solids, kThickness, elapsed, contacts);
+    return contacts.vertices.contacts[0];
+  }
+};
+
+/// A slab 2 cm thick, its top at y = 0.01: thin, so a point pulled 1.3 cm in has crossed its middle.
+std::vector<Solid> slab() { return {{"slab", Shape{Box{Vec3(0.5f, 0.01f, 0.5f)}, {}}, 0.0f}}; }
+
+}  // namespace
+
+TEST(ContactInsideTheSolve, ReSamplesTheFieldWhereItFacesTheSameWay) {
+  const std::vector<Solid> ball{{"ball", Shape{Sphere{0.25f}, {}}, 0.0f}};
+  OneVertex v(Vec3(0.0f, 0.251f, 0.0f), ball);
+  ASSERT_TRUE(v.contacts.vertices.found(0));
+  const Vec3 to(0.01f, 0.2495f, 0.0f);  // 2.3 degrees round the sphere, 0.3 mm in
+  const Contact& c = v.move(to, ball, 0.002f);
+  EXPECT_NEAR(c.depth, kThickness - (to.norm() - 0.25f), 1e-6f);
+  EXPECT_TRUE(c.normal.isApprox(to.normalized(), 1e-5f)) << c.normal.transpose();
+  EXPECT_TRUE(c.point.isApprox(to));
+}
+
+TEST(ContactInsideTheSolve, KeepsTheSearchsPlaneWhereThePointCrossedAThinPart) {
+  const std::vector<Solid> solids = slab();
+  OneVertex v(Vec3(0.0f, 0.011f, 0.0f), solids);  // 1 mm above the top: within the thickness
+  ASSERT_TRUE(v.contacts.vertices.found(0));
+  ASSERT_TRUE(v.contacts.vertices.contacts[0].normal.isApprox(Vec3::UnitY()));
+  // Pulled 3 mm below the slab's middle plane, where the field points down and out of the bottom:
+  // re-sampled, the contact would push the vertex through. The search's plane pushes it back up.
+  const Contact& c = v.move(Vec3(0.0f, -0.003f, 0.0f), solids, 0.002f);
+  EXPECT_TRUE(c.normal.isApprox(Vec3::UnitY())) << c.normal.transpose();
+  EXPECT_NEAR(c.depth, kThickness - (-0.003f - 0.01f), 1e-6f) << "back to the thickness above the top";
+}
+
+TEST(ContactInsideTheSolve, CarriesThePlaneWithAMovingSolid) {
+  std::vector<Solid> solids = slab();
+  OneVertex v(Vec3(0.0f, 0.011f, 0.0f), solids);
+  ASSERT_TRUE(v.contacts.vertices.found(0));
+  // The slab rises at 1 m/s and is placed where it is after the substep (2 mm up), as the stepper
+  // places it before the solve: the plane is carried up with it.
+  const float h = 0.002f;
+  solids[0].velocity.linear = Vec3(0.0f, 1.0f, 0.0f);
+  solids[0].shape.transform.translation = Vec3(0.0f, h, 0.0f);
+  const Contact& c = v.move(Vec3(0.0f, -0.003f, 0.0f), solids, h);
+  EXPECT_TRUE(c.normal.isApprox(Vec3::UnitY())) << c.normal.transpose();
+  EXPECT_NEAR(c.depth, kThickness - (-0.003f - (0.01f + h)), 1e-6f);
+  // A further pass of the same substep (elapsed 0) does not move the plane again.
+  const Contact& again = v.move(Vec3(0.0f, -0.003f, 0.0f), solids, 0.0f);
+  EXPECT_NEAR(again.depth, kThickness - (-0.003f - (0.01f + h)), 1e-6f);
+}
