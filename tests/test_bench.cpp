@@ -122,6 +122,29 @@ TEST_F(Bench, AFailedConfigurationIsReportedBesideTheOthers) {
   EXPECT_NE(doc["runs"][1]["error"].get<std::string>().find("guards.max_speed"), std::string::npos);
 }
 
+TEST_F(Bench, TimesAStretchingSheetUnlessSetTurnsTheStrainGuardOn) {
+  // One pass per substep lets a fine sheet stretch past any fixed bound while it lands (the sphere
+  // at N = 128 passes 100 %): the bench times it and reports max_strain. Here a bound of 1e-6,
+  // which `drape run` stops at within 0.2 s, stands for that.
+  std::ifstream sphere(drape_test::kScenes + "sphere.json");
+  nlohmann::json scene = nlohmann::json::parse(sphere);
+  scene["name"] = "tight";
+  scene["guards"] = {{"max_strain", 1e-6}};
+  scene["metrics"] = {{"window", {0.3, 0.4}}};  // landed by then: max_strain is taken over the window
+  const fs::path file = write("tight.json", scene.dump());
+  const fs::path json = dir_ / "bench.json";
+  const std::string args = "bench --scenes " + file.string() + " --n 16 --threads 1 --frames 40 --repeat 1 --json " +
+                           json.string();
+  const Result timed = drape(args);
+  ASSERT_EQ(timed.code, 0) << timed.output;
+  const nlohmann::json doc = read_json(json);
+  EXPECT_EQ(doc["runs"][0]["status"], "ok");
+  EXPECT_GT(doc["runs"][0]["max_strain"].get<double>(), 1e-6);
+  const Result guarded = drape(args + " --set guards.max_strain=1e-6");
+  EXPECT_EQ(guarded.code, 1) << guarded.output;
+  EXPECT_NE(guarded.output.find("guards.max_strain 1e-06"), std::string::npos) << guarded.output;
+}
+
 TEST_F(Bench, BadOptionsExitWithTwoAndWriteNothing) {
   const fs::path json = dir_ / "bench.json";
   const std::string common = "bench --frames 2 --repeat 1 ";

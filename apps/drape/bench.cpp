@@ -202,8 +202,12 @@ BenchPlan plan_bench(const BenchOptions& o) {
   for (const std::string& entry : o.scenes) {
     const fs::path file = resolve_scene(entry);
     for (int n : o.n) {
-      // Bench settings come after --set, so that they win.
-      std::vector<std::string> common = o.overrides;
+      // A benchmark times the scene as given, however far one pass per substep lets the sheet
+      // stretch (the sphere at N = 128 passes 100 % while it lands; max_strain reports it): the
+      // guard that stops a run whose stretch keeps growing is off unless --set turns it back on.
+      // The non-finite and speed guards stay. The bench's own settings come after --set and win.
+      std::vector<std::string> common{"guards.max_strain=1e30"};
+      common.insert(common.end(), o.overrides.begin(), o.overrides.end());
       common.push_back("cloth.resolution=" + std::to_string(n));
       if (o.frames) common.insert(common.end(), {"duration=null", "frames=" + std::to_string(*o.frames)});
       auto with_method = [&](const std::string& method) {

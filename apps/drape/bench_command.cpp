@@ -243,7 +243,8 @@ void add_bench_command(CLI::App& app, int& exit_code) {
       "vertices x substeps x frames over the frames' summed wall time; the phase split from the stepper's clocks.\n"
       "Peak RSS is the resident memory of the whole drape process at its peak during a configuration's runs (the\n"
       "kernel's peak is reset before each run), 'run +MiB' how far a run raised it: the simulation's own\n"
-      "footprint. The response overhead times apply_response alone, baseline and proposed on one contact set.");
+      "footprint. The response overhead times apply_response alone, baseline and proposed on one contact set.\n"
+      "The strain guard is off (the stretch is the max_strain column); --set guards.max_strain=X turns it on.");
   cmd->add_option("--scenes", args->options.scenes, "Scene names (in " + bench::scenes_dir().string() + ") or files")
       ->delimiter(',')
       ->capture_default_str();
