@@ -15,6 +15,8 @@ struct RigidVelocity {
   Vec3 angular = Vec3::Zero();
   /// Velocity of the body's point x when its origin is at `origin`.
   Vec3 at(const Vec3& x, const Vec3& origin) const { return linear + angular.cross(x - origin); }
+  /// At rest: every point's velocity is exactly zero.
+  bool at_rest() const { return linear.isZero(0.0f) && angular.isZero(0.0f); }
 };
 
 /// Where a moving solid is at one time, relative to rest: x = origin + translation +

@@ -24,7 +24,7 @@ constexpr float kSameFacing = 0.9f;
 template <class Elements, class Shape>
 void carry(const Solid& solid, const Shape& shape, const Elements& elements, std::span<const Vec3> p, float elapsed,
            float thickness, const SlotState* state, Contact* slots) {
-  const bool moving = elapsed > 0.0f && (!solid.velocity.linear.isZero(0.0f) || !solid.velocity.angular.isZero(0.0f));
+  const bool moving = elapsed > 0.0f && !solid.velocity.at_rest();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, elements.size(), 1024), [&](const auto& range) {
     for (std::size_t e = range.begin(); e != range.end(); ++e) {
       if (state[e] != SlotState::Found) continue;

@@ -80,7 +80,7 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
       Accumulator acc;
       for (std::size_t s = 0; s < ns; ++s) {
         const Solid& solid = solids[s];
-        const bool moving = !solid.velocity.linear.isZero(0.0f) || !solid.velocity.angular.isZero(0.0f);
+        const bool moving = !solid.velocity.at_rest();
         if (nf > 0) {
           for (std::size_t k = topology.vertex_faces.offsets[i]; k < topology.vertex_faces.offsets[i + 1]; ++k) {
             const Incidence inc = topology.vertex_faces.entries[k];
