@@ -1,6 +1,7 @@
-// The `stable` response's contacts inside the solve (contact_projection.hpp): a contact found by the
-// search is taken to the element's moved point, re-sampled while the field there faces the way the
-// contact did, and solved against the search's plane (carried with its solid) where it does not.
+// The `stable` response's contacts inside the solve (contact_projection.hpp): a vertex contact found
+// by the search is taken to the vertex's moved position, re-sampled while the field there faces the
+// way the contact did, solved against the search's plane (carried with its solid) where it does
+// not, and the vertex is pushed out to the thickness.
 #include <drape/contact_projection.hpp>
 
 #include <gtest/gtest.h>
@@ -25,11 +26,13 @@ struct OneVertex {
     SearchStats stats;
     find_contacts(topology, mesh.positions, solids, settings, contacts, stats);
   }
-  /// Moves corner 0 to `to` and re-evaluates, the solids having moved for `elapsed` seconds.
+  std::vector<Vec3> p;  ///< the positions after the last move's projection
+  /// Moves corner 0 to `to` and projects, the solids having moved for `elapsed` seconds.
   const Contact& move(const Vec3& to, const std::vector<Solid>& solids, float elapsed) {
-    std::vector<Vec3> p = mesh.positions;
+    p = mesh.positions;
     p[0] = to;
-    reevaluate_contacts(topology, p, solids, kThickness, elapsed, contacts);
+    const std::vector<float> inv_mass(p.size(), 1.0f);
+    project_vertex_contacts(p, mesh.positions, inv_mass, solids, kThickness, elapsed, 0.002f, contacts);
     return contacts.vertices.contacts[0];
   }
 };
@@ -48,6 +51,20 @@ TEST(ContactInsideTheSolve, ReSamplesTheFieldWhereItFacesTheSameWay) {
   EXPECT_NEAR(c.depth, kThickness - (to.norm() - 0.25f), 1e-6f);
   EXPECT_TRUE(c.normal.isApprox(to.normalized(), 1e-5f)) << c.normal.transpose();
   EXPECT_TRUE(c.point.isApprox(to));
+  EXPECT_NEAR(v.p[0].norm(), 0.25f + kThickness, 1e-6f) << "pushed out to the thickness";
+}
+
+TEST(ContactInsideTheSolve, LeavesAPinnedVertexAndOneClearOfTheSolid) {
+  const std::vector<Solid> ball{{"ball", Shape{Sphere{0.25f}, {}}, 0.0f}};
+  OneVertex v(Vec3(0.0f, 0.251f, 0.0f), ball);
+  const Contact& clear = v.move(Vec3(0.0f, 0.26f, 0.0f), ball, 0.002f);
+  EXPECT_FALSE(clear.active()) << "8 mm above the thickness: not violated";
+  EXPECT_EQ(v.p[0], Vec3(0.0f, 0.26f, 0.0f));
+  std::vector<Vec3> p = v.mesh.positions;
+  p[0] = Vec3(0.0f, 0.24f, 0.0f);
+  const std::vector<float> pinned{0.0f, 1.0f, 1.0f};
+  project_vertex_contacts(p, v.mesh.positions, pinned, ball, kThickness, 0.002f, 0.002f, v.contacts);
+  EXPECT_EQ(p[0], Vec3(0.0f, 0.24f, 0.0f)) << "a pinned vertex stays where it is";
 }
 
 TEST(ContactInsideTheSolve, KeepsTheSearchsPlaneWhereThePointCrossedAThinPart) {
@@ -60,6 +77,7 @@ TEST(ContactInsideTheSolve, KeepsTheSearchsPlaneWhereThePointCrossedAThinPart) {
   const Contact& c = v.move(Vec3(0.0f, -0.003f, 0.0f), solids, 0.002f);
   EXPECT_TRUE(c.normal.isApprox(Vec3::UnitY())) << c.normal.transpose();
   EXPECT_NEAR(c.depth, kThickness - (-0.003f - 0.01f), 1e-6f) << "back to the thickness above the top";
+  EXPECT_NEAR(v.p[0].y(), 0.01f + kThickness, 1e-6f) << "pushed up, not through";
 }
 
 TEST(ContactInsideTheSolve, CarriesThePlaneWithAMovingSolid) {

@@ -28,9 +28,10 @@ struct ContactSettings {
   bool edges = true;             ///< search mesh edges
   bool vertices = true;          ///< test vertices
   bool closed_form = true;       ///< use the closed-form deepest point where the solid has one
-  /// Elements with phi < thickness + margin are reported too (as found, not yet active): the
+  /// Vertices with phi < thickness + vertex_margin are reported too (as found, not yet active): the
   /// `stable` response re-evaluates them on the predicted positions inside the constraint solve.
-  float margin = 0.0f;
+  /// Faces and edges are found only where they are in contact.
+  float vertex_margin = 0.0f;
 };
 
 /// A point of a triangle (or segment) with its barycentric weights and the field there.
@@ -67,8 +68,8 @@ struct Contact {
 /// What the search did with one element and one solid.
 enum class SlotState : std::uint8_t {
   Culled,    ///< rejected by its bounding spheres, without a deepest point
-  Searched,  ///< deepest point computed, farther than thickness + margin from the solid
-  Found,     ///< within thickness + margin: its Contact is written
+  Searched,  ///< deepest point computed, not in contact (a vertex: beyond thickness + vertex_margin)
+  Found,     ///< in contact (a vertex: within thickness + vertex_margin): its Contact is written
 };
 
 /// The contacts of one kind of element against every solid, slot = solid * element_count + element.

@@ -7,10 +7,10 @@
 //   4. collision handling                       contact search on x, response on v
 // Moving solids are placed at the substep's end time before step 4, where x now is.
 //
-// The `stable` response adds, inside step 2 after the cloth constraints, the contacts found by the
-// previous substep's search (within a speculative margin) projected on p with position-level
-// friction, so the substep ends outside the solids. Step 4 then runs as for `proposed` and catches
-// whatever the margin missed.
+// The `stable` response adds, inside step 2 after the cloth constraints, the vertex contacts found
+// by the previous substep's search (within a speculative margin) projected on p with position-level
+// friction, so the substep ends with the vertices outside the solids. Step 4 then runs as for
+// `proposed`: it catches whatever the margin missed, and the faces and edges.
 //
 // The hierarchy (hierarchy.hpp, on by default for `stable`) starts each pass with the coarse
 // levels of the stretch constraints, coarsest first, then projects the bending before the fine
@@ -113,8 +113,6 @@ class Stepper {
   HierarchySolver hierarchy_;  ///< rebuilt only when the levels or iterations in use change (a viewer's)
   int hierarchy_levels_ = 0, hierarchy_iterations_ = 0;
   void update_hierarchy();
-  /// stable: contacts inside the constraint solve, their solids moved `elapsed` seconds since taken.
-  void project_contacts_on_p(ClothState& state, float elapsed);
   float speculative_margin(const ClothState& state) const;
   SubstepStats stats_;
 };

@@ -270,7 +270,7 @@ ElementResult search_element(const S& shape, const E& element, bool culled, cons
   if (culled) return {SlotState::Culled};
   const SurfacePoint p = deepest(shape, element, settings);
   const float depth = settings.thickness - p.sdf.phi;
-  if (depth <= -settings.margin) return {SlotState::Searched, false, p.iterations};
+  if (depth <= 0.0f) return {SlotState::Searched, false, p.iterations};
   out = {p.bary, p.sdf.grad, depth, p.point};
   return {SlotState::Found, depth > 0.0f, p.iterations};
 }
@@ -347,7 +347,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
         const SdfSample sdf = shape.sample(x[i]);
         phi[i] = sdf.phi;
         const float depth = settings.thickness - sdf.phi;
-        const bool found = depth > -settings.margin;
+        const bool found = depth > -settings.vertex_margin;
         vertex_state[i] = found ? SlotState::Found : SlotState::Searched;
         if (found) {
           vertices[i] = {Vec3::UnitX(), sdf.grad, depth, x[i]};
@@ -357,12 +357,11 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
       }, totals);
       SlotState* face_state = out.faces.state.data() + s * nf;
       Contact* faces = out.faces.contacts.data() + s * nf;
-      const float band = settings.thickness + settings.margin;
       parallel_elements(nf, [&](std::size_t f) {
         const Triangle& t = topology.triangles[f];
         const TriangleElement element{x[t[0]], x[t[1]], x[t[2]]};
         const ElementResult r = search_element(
-            shape, element, element.beyond(band, phi[t[0]], phi[t[1]], phi[t[2]]), settings, faces[f]);
+            shape, element, element.beyond(settings.thickness, phi[t[0]], phi[t[1]], phi[t[2]]), settings, faces[f]);
         face_state[f] = r.state;
         if (r.state == SlotState::Found) touch(t[0], t[1], t[2]);
         return r;
@@ -373,7 +372,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
         const Edge& ed = topology.edges[e];
         const SegmentElement element{x[ed[0]], x[ed[1]]};
         const ElementResult r =
-            search_element(shape, element, element.beyond(band, phi[ed[0]], phi[ed[1]]), settings, edges[e]);
+            search_element(shape, element, element.beyond(settings.thickness, phi[ed[0]], phi[ed[1]]), settings, edges[e]);
         edge_state[e] = r.state;
         if (r.state == SlotState::Found) touch(ed[0], ed[1]);
         return r;

@@ -96,12 +96,6 @@ void Stepper::update_hierarchy() {
   hierarchy_ = HierarchySolver(topology_, levels, hierarchy_iterations_);
 }
 
-void Stepper::project_contacts_on_p(ClothState& s, float elapsed) {
-  reevaluate_contacts(topology_, s.p, solids_, settings_.contact.thickness, elapsed, contacts_);
-  gather_corrections(topology_, s.inv_mass, contacts_, solids_, corrections_);
-  project_contacts(corrections_, s.x, s.p, settings_.substep_dt());
-}
-
 void Stepper::substep(ClothState& s) {
   const float h = settings_.substep_dt();
   const Vec3 g = settings_.gravity;
@@ -136,7 +130,9 @@ void Stepper::substep(ClothState& s) {
         project_group(topology_.stretch, s.p, s.inv_mass, settings_.stretch_compliance, h, stretch_lambda_);
     }
     // Solved last, so the substep ends outside the solids; the solids moved over this substep once.
-    if (stable) project_contacts_on_p(s, it == 0 ? h : 0.0f);
+    if (stable)
+      project_vertex_contacts(s.p, s.x, s.inv_mass, solids_, settings_.contact.thickness, it == 0 ? h : 0.0f, h,
+                              contacts_);
   }
   stats_.constraints_s = seconds_since(t0);
 
@@ -154,7 +150,7 @@ void Stepper::substep(ClothState& s) {
   // against the solids where they are at the end of the substep.
   t0 = Clock::now();
   ContactSettings search = settings_.contact;
-  if (stable) search.margin = speculative_margin(s);
+  if (stable) search.vertex_margin = speculative_margin(s);
   find_contacts(topology_, s.x, solids_, search, contacts_, stats_.search);
   stats_.search_s = seconds_since(t0);
 
