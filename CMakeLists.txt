@@ -35,6 +35,7 @@ add_library(drape_core
   src/core/motion.cpp
   src/core/cloth.cpp
   src/core/constraints.cpp
+  src/core/damping.cpp
   src/core/hierarchy.cpp
   src/core/contact_search.cpp
   src/core/contact_response.cpp

@@ -187,6 +187,19 @@ TEST(Stable, HoldsTheWrappedSheetOutsideTheSphere) {
   EXPECT_LE(table.metrics.max_penetration, 1e-4f) << "table: " << table.metrics.max_penetration << " m";
 }
 
+// Where the sheet wraps the sphere the paper's response still trembles (issue 8: only a few times
+// less than the baseline); `stable` holds the vertices in the solve and damps the swinging skirt,
+// and the wrapped sheet comes to rest (docs/contact.md: 6.3e-5 m proposed, 1.2e-6 m stable).
+TEST(Stable, WrappedSheetComesToRestWhereProposedTrembles) {
+  const io::RunResult& stable = run("sphere", "stable");
+  const io::RunResult& proposed = run("sphere", "proposed");
+  ASSERT_TRUE(stable.metrics.jitter_rms && proposed.metrics.jitter_rms);
+  EXPECT_LT(*stable.metrics.jitter_rms, 1e-5f) << "stable " << *stable.metrics.jitter_rms << " m";
+  EXPECT_LT(*stable.metrics.jitter_rms, 0.1f * *proposed.metrics.jitter_rms)
+      << "stable " << *stable.metrics.jitter_rms << " m, proposed " << *proposed.metrics.jitter_rms << " m";
+  EXPECT_GT(stable.metrics.jitter_samples, 100000u) << "the sheet is in contact through the window";
+}
+
 // The same at a coarse resolution and for one second: quick enough for the sanitizer suite, which
 // leaves the full runs above out.
 TEST(Stable, CoarseSheetEndsOutsideTheSphereAndTheTable) {

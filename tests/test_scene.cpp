@@ -281,6 +281,9 @@ TEST(Overrides, ChangeTheScene) {
   EXPECT_EQ(scene.step.method, drape::ResponseMethod::Baseline);
   EXPECT_EQ(scene.document["cloth"]["resolution"], 64);
   EXPECT_EQ(scene.document["method"], "baseline");
+  EXPECT_EQ(load_scene(kScenes / "sphere.json", {"damping=2.5"}).step.damping, 2.5f);
+  EXPECT_EQ(load_scene(kScenes / "sphere.json", {"damping=auto"}).step.damping, drape::StepSettings::kDampingAuto);
+  EXPECT_EQ(load_scene(kScenes / "sphere.json").step.damping, drape::StepSettings::kDampingAuto);
   EXPECT_EQ(load_scene(kScenes / "sphere.json", {"hierarchy_levels=3"}).step.hierarchy_levels, 3);
   EXPECT_EQ(load_scene(kScenes / "sphere.json", {"hierarchy_levels=auto"}).step.hierarchy_levels,
             drape::StepSettings::kHierarchyAuto);
@@ -423,6 +426,9 @@ TEST_F(SceneFiles, OutOfRangeValues) {
       {"hierarchy_levels=17", "hierarchy_levels: must be <= 16, got 17"},
       {"hierarchy_levels=-1", "hierarchy_levels: must be >= 0, got -1"},
       {"hierarchy_levels=all", "hierarchy_levels: expected \"auto\" or an integer, got string \"all\""},
+      {"damping=-1", "damping: must be >= 0, got -1"},
+      {"damping=fast", "damping: expected \"auto\" or a number, got string \"fast\""},
+      {"damping=[1]", "damping: expected \"auto\" or a number, got array of 1 item"},
       {"hierarchy_iterations=0", "hierarchy_iterations: must be >= 1, got 0"},
   };
   const fs::path file = write_json("scene.json", small_scene());

@@ -716,6 +716,10 @@ class Viewer {
     constexpr ImGuiSliderFlags kLog = ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat;
     ImGui::SliderFloat("stretch compliance (m/N)", &s.stretch_compliance, 0.0f, 1e-2f, "%.2e", kLog);
     ImGui::SliderFloat("bend compliance (m/N)", &s.bend_compliance, 0.0f, 1.0f, "%.2e", kLog);
+    bool automatic = s.damping == StepSettings::kDampingAuto;
+    if (ImGui::Checkbox("damping: auto", &automatic)) s.damping = automatic ? StepSettings::kDampingAuto : s.damping_in_use();
+    if (automatic) ImGui::TextDisabled("damping (1/s): %.1f for this method", s.damping_in_use());
+    else ImGui::SliderFloat("damping (1/s)", &s.damping, 0.0f, 100.0f, "%.2f", kLog);
     ImGui::SliderFloat("thickness (m)", &s.contact.thickness, 0.0f, 0.05f, "%.4f");
     ImGui::SliderInt("PGD iterations", &s.contact.descent_iterations, 1, 100);
     ImGui::SliderFloat3("gravity (m/s^2)", s.gravity.data(), -20.0f, 20.0f, "%.2f");

@@ -16,12 +16,16 @@
 // levels of the stretch constraints, coarsest first, then projects the bending before the fine
 // stretch, so each pass ends as inextensible as the stretch can make it.
 //
+// With damping (damping.hpp, on by default for `stable`), step 1 first draws the velocities
+// toward the cloth's rigid motion: v = v_rigid + exp(-rate dt_s) (v - v_rigid).
+//
 // Velocities are substep velocities (x advances by v dt_s), so a release at velocity v0 stores
 // v0 - g dt_s / 2, the leapfrog start: then a free fall is exact, x0 + v0 t + g t^2 / 2 at every substep.
 #include <drape/constraints.hpp>
 #include <drape/contact_projection.hpp>
 #include <drape/contact_response.hpp>
 #include <drape/contact_search.hpp>
+#include <drape/damping.hpp>
 #include <drape/hierarchy.hpp>
 
 #include <vector>
@@ -40,11 +44,21 @@ struct StepSettings {
   /// Grid cloths only: a mesh cloth runs the plain solver whatever this says.
   int hierarchy_levels = kHierarchyAuto;
   int hierarchy_iterations = 2;       ///< with the hierarchy: passes over each coarse level and the fine stretch
+  /// Rate (1/s) at which the cloth's deformation velocities decay toward its rigid motion
+  /// (damping.hpp); kDampingAuto is kStableDamping for `stable` and 0 for the paper's two.
+  float damping = kDampingAuto;
   ResponseMethod method = ResponseMethod::Proposed;
   ContactSettings contact;
   float substep_dt() const { return dt / static_cast<float>(substeps); }
   static constexpr int kHierarchyAuto = -1;
   static constexpr int kHierarchyAll = 16;  ///< more levels than any grid has (a level halves it)
+  static constexpr float kDampingAuto = -1.0f;
+  static constexpr float kStableDamping = 10.0f;
+  /// damping with kDampingAuto resolved for the method.
+  float damping_in_use() const {
+    if (damping != kDampingAuto) return damping;
+    return method == ResponseMethod::Stable ? kStableDamping : 0.0f;
+  }
   /// hierarchy_levels with kHierarchyAuto resolved for the method.
   int hierarchy_levels_in_use() const {
     if (hierarchy_levels != kHierarchyAuto) return hierarchy_levels;

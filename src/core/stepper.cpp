@@ -106,8 +106,15 @@ void Stepper::substep(ClothState& s) {
   auto t0 = Clock::now();
 
   // 1. Predict: v += g dt_s; p = x + v dt_s. Pinned vertices (inverse mass 0) stay where they are.
+  // With damping the deformation's part of v decays first (uniform gravity commutes with it).
+  const float rate = settings_.damping_in_use();
+  const RigidMotion rigid = rate > 0.0f ? rigid_motion(s.x, s.v, s.inv_mass) : RigidMotion{};
+  const float kept = kept_fraction(rate, h);
   parallel_vertices(s.size(), [&](std::size_t i) {
-    if (s.inv_mass[i] > 0.0f) s.v[i] += h * g;
+    if (s.inv_mass[i] > 0.0f) {
+      if (rate > 0.0f) s.v[i] = damped(s.v[i], s.x[i], rigid, kept);
+      s.v[i] += h * g;
+    }
     s.p[i] = s.x[i] + h * s.v[i];
     predicted_[i] = s.p[i];
   });

@@ -325,6 +325,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpo
       {"substeps", scene.step.substeps},
       {"iterations", scene.step.iterations},
       {"hierarchy_levels", stepper.hierarchy().levels.size()},
+      {"damping", decimal(scene.step.damping_in_use())},
       {"threads", result.threads},
       {"frames", result.frames},
       {"interrupted", result.interrupted},

@@ -787,17 +787,35 @@ ResponseMethod read_method(const Object& root, ResponseMethod fallback) {
   return *method;
 }
 
+/// A field that is "auto" (also when absent: `automatic`) or what `read(value, path)` takes from
+/// a number, described as `what` in errors.
+template <class T, class Read>
+T read_auto(const Object& root, std::string_view key, T automatic, std::string_view what, Read&& read) {
+  const json* value = root.find(key);
+  if (!value) return automatic;
+  const std::string path = root.path(key);
+  const std::string expected = "\"auto\" or " + std::string(what);
+  if (value->is_string()) {
+    if (value->get_ref<const std::string&>() != "auto") root.check().expected(path, expected, *value);
+    return automatic;
+  }
+  if (!value->is_number()) root.check().expected(path, expected, *value);
+  return read(*value, path);
+}
+
 /// "hierarchy_levels": "auto" (the default: every level for stable, none for the others) or 0..16.
 int read_hierarchy_levels(const Object& root) {
-  const json* value = root.find("hierarchy_levels");
-  if (!value) return StepSettings::kHierarchyAuto;
-  const std::string path = root.path("hierarchy_levels");
-  if (value->is_string()) {
-    if (value->get_ref<const std::string&>() != "auto") root.check().expected(path, "\"auto\" or an integer", *value);
-    return StepSettings::kHierarchyAuto;
-  }
-  if (!value->is_number()) root.check().expected(path, "\"auto\" or an integer", *value);
-  return root.check().integer(*value, path, between(0.0, StepSettings::kHierarchyAll));
+  return read_auto(root, "hierarchy_levels", StepSettings::kHierarchyAuto, "an integer",
+                   [&](const json& v, const std::string& path) {
+                     return root.check().integer(v, path, between(0.0, StepSettings::kHierarchyAll));
+                   });
+}
+
+/// "damping": "auto" (the default: StepSettings::kStableDamping for stable, 0 for the others) or a
+/// rate >= 0 in 1/s.
+float read_damping(const Object& root) {
+  return read_auto(root, "damping", StepSettings::kDampingAuto, "a number",
+                   [&](const json& v, const std::string& path) { return root.check().real(v, path, at_least(0.0)); });
 }
 
 /// Scene::frames from "frames", or from "duration" (default 3 s) in whole time steps.
@@ -938,7 +956,7 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   const Checker check(source);
   const Object root(check, document, "");
   root.allow({"name", "description", "method", "duration", "frames", "time_step", "substeps", "iterations", "gravity",
-              "hierarchy_levels", "hierarchy_iterations", "cloth", "contact", "solids", "metrics", "output", "guards"});
+              "hierarchy_levels", "hierarchy_iterations", "damping", "cloth", "contact", "solids", "metrics", "output", "guards"});
   Scene scene;
   scene.source = source;
   scene.base_dir = base_dir;
@@ -951,6 +969,7 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   scene.step.hierarchy_levels = read_hierarchy_levels(root);
   scene.step.hierarchy_iterations =
       root.integer("hierarchy_iterations", scene.step.hierarchy_iterations, at_least(1.0));
+  scene.step.damping = read_damping(root);
   scene.step.gravity = root.vec3("gravity", scene.step.gravity);
   scene.frames = read_frames(root, scene.step.dt);
   read_cloth(root, base_dir, scene);

@@ -1,0 +1,83 @@
+#include <drape/damping.hpp>
+
+#include <Eigen/Eigenvalues>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
+#include <array>
+
+namespace drape {
+namespace {
+
+/// Mass-weighted sums about the origin: mass, first moments of x and v, angular momentum, and the
+/// inertia tensor's six entries. Shifted to the centre of mass once, at the end.
+struct Moments {
+  double mass = 0;
+  Eigen::Vector3d mx = Eigen::Vector3d::Zero(), mv = Eigen::Vector3d::Zero(), angular = Eigen::Vector3d::Zero();
+  std::array<double, 6> inertia{};  // xx, yy, zz, xy, xz, yz of sum m (|x|^2 I - x x^T)
+
+  void add(const Vec3& xf, const Vec3& vf, double m) {
+    const Eigen::Vector3d x = xf.cast<double>(), v = vf.cast<double>();
+    mass += m;
+    mx += m * x;
+    mv += m * v;
+    angular += m * x.cross(v);
+    const double r2 = x.squaredNorm();
+    inertia[0] += m * (r2 - x.x() * x.x());
+    inertia[1] += m * (r2 - x.y() * x.y());
+    inertia[2] += m * (r2 - x.z() * x.z());
+    inertia[3] -= m * x.x() * x.y();
+    inertia[4] -= m * x.x() * x.z();
+    inertia[5] -= m * x.y() * x.z();
+  }
+  void join(const Moments& o) {
+    mass += o.mass;
+    mx += o.mx;
+    mv += o.mv;
+    angular += o.angular;
+    for (std::size_t k = 0; k < inertia.size(); ++k) inertia[k] += o.inertia[k];
+  }
+};
+
+}  // namespace
+
+RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::span<const float> inv_mass) {
+  // parallel_deterministic_reduce splits the range the same way for any thread count, so the
+  // sums, and every damped velocity, are bit for bit reproducible.
+  const Moments m = tbb::parallel_deterministic_reduce(
+      tbb::blocked_range<std::size_t>(0, x.size(), 4096), Moments{},
+      [&](const auto& range, Moments acc) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i)
+          if (inv_mass[i] > 0.0f) acc.add(x[i], v[i], 1.0 / static_cast<double>(inv_mass[i]));
+        return acc;
+      },
+      [](Moments a, const Moments& b) {
+        a.join(b);
+        return a;
+      });
+  RigidMotion rigid;
+  if (m.mass <= 0.0) return rigid;
+  const Eigen::Vector3d c = m.mx / m.mass, u = m.mv / m.mass;
+  // Parallel axis theorem: the inertia and the angular momentum about the centre of mass.
+  Eigen::Matrix3d inertia;
+  inertia << m.inertia[0], m.inertia[3], m.inertia[4], m.inertia[3], m.inertia[1], m.inertia[5], m.inertia[4],
+      m.inertia[5], m.inertia[2];
+  inertia -= m.mass * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose());
+  const Eigen::Vector3d angular = m.angular - m.mass * c.cross(u);
+  // Pseudo-inverse: an axis the cloth has no inertia about (a line of vertices) gets no spin.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(inertia);
+  const Eigen::Vector3d lambda = eigen.eigenvalues();
+  const double floor = 1e-9 * std::max(lambda.maxCoeff(), 0.0);
+  Eigen::Vector3d omega = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 3; ++k)
+    if (lambda[k] > floor && lambda[k] > 0.0) {
+      const Eigen::Vector3d axis = eigen.eigenvectors().col(k);
+      omega += axis * (axis.dot(angular) / lambda[k]);
+    }
+  rigid.centre = c.cast<float>();
+  rigid.linear = u.cast<float>();
+  rigid.angular = omega.cast<float>();
+  return rigid;
+}
+
+}  // namespace drape

@@ -1,0 +1,160 @@
+// Damping of the deformation (damping.hpp): the cloth's rigid motion is kept exactly, the rest
+// decays; linear and angular momentum are conserved; the same bits for any thread count.
+#include <drape/cloth.hpp>
+#include <drape/damping.hpp>
+#include <drape/io/run.hpp>
+#include <drape/io/scene.hpp>
+#include <drape/stepper.hpp>
+
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+
+using namespace drape;
+
+namespace {
+
+/// A 1 m sheet of n x n vertices, tilted and shifted off the origin, with masses that vary.
+struct Sheet {
+  std::vector<Vec3> x, v;
+  std::vector<float> inv_mass;
+  explicit Sheet(int n) {
+    const Quat tilt = axis_angle_degrees(Vec3(1.0f, 0.3f, 0.0f), 35.0f);
+    for (int r = 0; r < n; ++r)
+      for (int c = 0; c < n; ++c) {
+        const float side = static_cast<float>(n - 1);
+        x.push_back(tilt * Vec3(static_cast<float>(c) / side - 0.5f, 0.0f, static_cast<float>(r) / side - 0.5f) +
+                    Vec3(0.4f, 1.2f, -0.7f));
+        inv_mass.push_back(1.0f / (0.001f * (1.0f + 0.5f * std::sin(0.37f * static_cast<float>(r * n + c)))));
+      }
+    v.assign(x.size(), Vec3::Zero());
+  }
+  void move_rigidly(const RigidMotion& m) {
+    for (std::size_t i = 0; i < x.size(); ++i) v[i] = m.velocity_at(x[i]);
+  }
+  Vec3 momentum() const {
+    Vec3 p = Vec3::Zero();
+    for (std::size_t i = 0; i < x.size(); ++i) p += v[i] / inv_mass[i];
+    return p;
+  }
+  Vec3 angular_momentum() const {  // about the origin
+    Vec3 l = Vec3::Zero();
+    for (std::size_t i = 0; i < x.size(); ++i) l += x[i].cross(v[i]) / inv_mass[i];
+    return l;
+  }
+};
+
+RigidMotion spin() {
+  RigidMotion m;
+  m.linear = Vec3(0.3f, -1.2f, 0.5f);
+  m.angular = Vec3(0.8f, 2.0f, -1.1f);
+  return m;
+}
+
+}  // namespace
+
+TEST(Damping, KeepsTheRigidMotionExactly) {
+  Sheet s(24);
+  RigidMotion given = spin();
+  given.centre = rigid_motion(s.x, s.v, s.inv_mass).centre;  // about the centre of mass
+  s.move_rigidly(given);
+  const RigidMotion found = rigid_motion(s.x, s.v, s.inv_mass);
+  EXPECT_TRUE(found.linear.isApprox(given.linear, 1e-5f)) << found.linear.transpose();
+  EXPECT_TRUE(found.angular.isApprox(given.angular, 1e-5f)) << found.angular.transpose();
+  for (std::size_t i = 0; i < s.x.size(); ++i) {
+    const Vec3 after = damped(s.v[i], s.x[i], found, kept_fraction(10.0f, 0.002f));
+    ASSERT_LT((after - s.v[i]).norm(), 1e-5f) << "vertex " << i << ": a rigid motion is not damped";
+  }
+}
+
+TEST(Damping, ConservesMomentumAndDecaysTheDeformation) {
+  Sheet s(24);
+  s.move_rigidly(spin());
+  for (std::size_t i = 0; i < s.x.size(); ++i)  // a ripple on top of the spin
+    s.v[i] += Vec3(0.0f, 0.4f * std::sin(9.0f * s.x[i].x()), 0.2f * std::cos(7.0f * s.x[i].z()));
+  const RigidMotion rigid = rigid_motion(s.x, s.v, s.inv_mass);
+  const Vec3 p0 = s.momentum(), l0 = s.angular_momentum();
+  const std::vector<Vec3> before = s.v;
+  const float kept = kept_fraction(10.0f, 0.01f);
+  EXPECT_NEAR(kept, std::exp(-0.1f), 1e-7f);
+  for (std::size_t i = 0; i < s.x.size(); ++i) s.v[i] = damped(s.v[i], s.x[i], rigid, kept);
+  EXPECT_LT((s.momentum() - p0).norm(), 1e-4f * p0.norm()) << "linear momentum";
+  EXPECT_LT((s.angular_momentum() - l0).norm(), 1e-4f * l0.norm()) << "angular momentum";
+  for (std::size_t i = 0; i < s.x.size(); ++i) {
+    const Vec3 r = rigid.velocity_at(s.x[i]);
+    ASSERT_LT(((s.v[i] - r) - kept * (before[i] - r)).norm(), 1e-6f) << "vertex " << i;
+  }
+}
+
+TEST(Damping, SameBitsForAnyThreadCount) {
+  Sheet s(150);  // 22,500 vertices: several blocks of the reduction
+  s.move_rigidly(spin());
+  for (std::size_t i = 0; i < s.x.size(); ++i) s.v[i].y() += 0.01f * float(i % 17);
+  RigidMotion one, two;
+  tbb::task_arena(1).execute([&] { one = rigid_motion(s.x, s.v, s.inv_mass); });
+  tbb::task_arena(2).execute([&] { two = rigid_motion(s.x, s.v, s.inv_mass); });
+  EXPECT_EQ(one.centre, two.centre);
+  EXPECT_EQ(one.linear, two.linear);
+  EXPECT_EQ(one.angular, two.angular);
+}
+
+TEST(Damping, PinnedVerticesAndDegenerateCloths) {
+  // A line of vertices cannot turn about itself: no spin about the line, and nothing undefined.
+  std::vector<Vec3> x{Vec3(0, 1, 0), Vec3(1, 1, 0), Vec3(2, 1, 0)}, v{Vec3(0, 0, 1), Vec3(0, 0, 0), Vec3(0, 0, -1)};
+  std::vector<float> inv_mass{1.0f, 1.0f, 1.0f};
+  const RigidMotion line = rigid_motion(x, v, inv_mass);
+  ASSERT_TRUE(line.angular.allFinite());
+  EXPECT_NEAR(line.angular.x(), 0.0f, 1e-7f);
+  EXPECT_NEAR(line.angular.y(), 1.0f, 1e-6f) << "the line turns about y";
+  // Pinned vertices are not part of the motion; with every vertex pinned there is none.
+  inv_mass = {0.0f, 1.0f, 0.0f};
+  const RigidMotion one = rigid_motion(x, v, inv_mass);
+  EXPECT_TRUE(one.centre.isApprox(x[1]));
+  EXPECT_EQ(one.angular, Vec3::Zero());
+  inv_mass.assign(3, 0.0f);
+  const RigidMotion none = rigid_motion(x, v, inv_mass);
+  EXPECT_EQ(none.linear, Vec3::Zero());
+  EXPECT_EQ(none.angular, Vec3::Zero());
+}
+
+// Through the stepper: a sheet thrown spinning through the air keeps its motion with damping on,
+// to the accuracy of the free fall itself.
+TEST(Damping, ThrownSpinningSheetIsNotSlowed) {
+  ClothMesh mesh = make_grid(GridSpec{});
+  const ClothTopology topology = build_topology(mesh);
+  StepSettings settings;
+  settings.method = ResponseMethod::Stable;  // damping "auto": on
+  ASSERT_GT(settings.damping_in_use(), 0.0f);
+  ClothState damped_state = make_state(mesh, MassSpec{}, {}), free_state = damped_state;
+  RigidMotion throw_;
+  throw_.centre = rigid_motion(damped_state.x, damped_state.v, damped_state.inv_mass).centre;
+  throw_.linear = Vec3(0.5f, 3.0f, 0.0f);
+  throw_.angular = Vec3(0.0f, 2.0f, 0.0f);  // about the sheet's normal: the constraints keep it rigid
+  for (ClothState* s : {&damped_state, &free_state})
+    for (std::size_t i = 0; i < s->size(); ++i) s->v[i] = throw_.velocity_at(s->x[i]);
+  StepSettings undamped = settings;
+  undamped.damping = 0.0f;
+  Stepper with(topology, {}, settings), without(topology, {}, undamped);
+  for (int f = 0; f < 50; ++f) {
+    with.frame(damped_state);
+    without.frame(free_state);
+  }
+  for (std::size_t i = 0; i < damped_state.size(); ++i)
+    ASSERT_LT((damped_state.x[i] - free_state.x[i]).norm(), 1e-4f) << "vertex " << i;
+}
+
+TEST(Damping, AutoIsOnForStableOnlyAndRecorded) {
+  for (ResponseMethod m : all_response_methods()) {
+    StepSettings s;
+    s.method = m;
+    EXPECT_EQ(s.damping_in_use(), m == ResponseMethod::Stable ? StepSettings::kStableDamping : 0.0f) << to_string(m);
+    s.damping = 3.0f;
+    EXPECT_EQ(s.damping_in_use(), 3.0f) << to_string(m) << ": a given rate is used as given";
+  }
+  const std::string sphere = std::string(DRAPE_SOURCE_DIR) + "/scenes/sphere.json";
+  for (const char* method : {"proposed", "stable"}) {
+    const io::RunResult r = io::run_scene(io::load_scene(sphere, {std::string("method=") + method, "duration=0.02"}), {});
+    EXPECT_EQ(r.summary["damping"], std::string(method) == "stable" ? 10.0 : 0.0) << method;
+  }
+}
