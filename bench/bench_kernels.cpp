@@ -138,6 +138,26 @@ void BM_StretchPass(benchmark::State& state) {
 }
 BENCHMARK(BM_StretchPass)->Arg(32)->Arg(64)->Arg(128);
 
+// The stable response's coarse levels of the stretch solve, every level of an N x N sheet.
+void BM_HierarchySolve(benchmark::State& state) {
+  SheetOnSphere s(static_cast<int>(state.range(0)));
+  HierarchySolver hierarchy(s.topology, StepSettings::kHierarchyAll, 2);
+  for (auto _ : state) {
+    hierarchy.solve(s.state.p, s.state.inv_mass);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.state.size()));
+}
+BENCHMARK(BM_HierarchySolve)->Arg(32)->Arg(64)->Arg(128)->Unit(benchmark::kMicrosecond);
+
+// The damping's reduction (damping.hpp): the cloth's rigid motion, once per substep.
+void BM_RigidMotion(benchmark::State& state) {
+  SheetOnSphere s(static_cast<int>(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(rigid_motion(s.state.x, s.state.v, s.state.inv_mass));
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.state.size()));
+}
+BENCHMARK(BM_RigidMotion)->Arg(128)->Unit(benchmark::kMicrosecond);
+
 void BM_Substep(benchmark::State& state) {
   SheetOnSphere s(static_cast<int>(state.range(0)));
   Stepper stepper(s.topology, s.solids, s.settings);

@@ -21,9 +21,9 @@
 // builds them) have the hierarchy: for a general mesh build_hierarchy returns no levels and the
 // plain solver runs.
 //
-// Masses are read from the state at every solve (a viewer's grab pins a vertex live): a coarse
-// particle weighs its own mass plus its children's weighted masses, and is pinned where it or a
-// child is; pinned vertices never move. Built once, with every scratch array, so a solve allocates
+// Masses are compared with the state's at every solve and weighed again where they changed (a
+// viewer's grab pins a vertex live): a coarse particle weighs its own mass plus its children's
+// weighted masses, and is pinned where it or a child is; pinned vertices never move. Built once, with every scratch array, so a solve allocates
 // nothing; each colour is projected in parallel and every other loop writes disjoint entries, so the
 // result is the same for any thread count.
 #include <drape/cloth.hpp>
@@ -88,6 +88,8 @@ class HierarchySolver {
   int iterations_ = 1;
   std::vector<std::vector<float>> inv_mass_;  ///< per level, by particle (as its `vertices`)
   std::vector<float> mass_;                   ///< masses of the level being weighed, by fine vertex
+  std::vector<float> weighed_;                ///< the fine inverse masses inv_mass_ was weighed from
+  void weigh(std::span<const float> inv_mass);
   std::vector<float> w_;                      ///< inverse masses of the level being projected, by fine vertex
   std::vector<Vec3> start_;                   ///< p at the start of the solve, by fine vertex
 };

@@ -79,7 +79,7 @@ void project_vertex_contacts(std::span<Vec3> p, std::span<const Vec3> x, std::sp
     solid.shape.visit([&](const auto& shape) {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 2048), [&](const auto& range) {
         for (std::size_t i = range.begin(); i != range.end(); ++i) {
-          if (!contacts.touched[i] || inv_mass[i] <= 0.0f) continue;
+          if (inv_mass[i] <= 0.0f) continue;
           if (contacts.vertices.found(s * nv + i))
             carry(solid, shape, moving, p[i], elapsed, thickness, contacts.vertices.contacts[s * nv + i]);
           if (last) project(i);

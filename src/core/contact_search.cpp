@@ -349,10 +349,8 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
         const float depth = settings.thickness - sdf.phi;
         const bool found = depth > -settings.vertex_margin;
         vertex_state[i] = found ? SlotState::Found : SlotState::Searched;
-        if (found) {
-          vertices[i] = {Vec3::UnitX(), sdf.grad, depth, x[i]};
-          touch(i);
-        }
+        if (found) vertices[i] = {Vec3::UnitX(), sdf.grad, depth, x[i]};
+        if (depth > 0.0f) touch(i);
         return {vertex_state[i], depth > 0.0f};
       }, totals);
       SlotState* face_state = out.faces.state.data() + s * nf;

@@ -196,17 +196,11 @@ HierarchySolver::HierarchySolver(const ClothTopology& topology, int max_levels, 
   start_.assign(topology.vertex_count, Vec3::Zero());
 }
 
-void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) {
-  if (hierarchy_.empty()) return;
-  const auto& levels = hierarchy_.levels;
+void HierarchySolver::weigh(std::span<const float> inv_mass) {
   constexpr float pinned = std::numeric_limits<float>::infinity();
-
-  // Masses, finest first: a particle's own mass plus its children's shares (infinite where pinned).
-  // mass_ holds the finer level's masses; level l writes only its particles and reads only their
-  // children, which it lacks, so the update is in place.
-  for_range(0, p.size(), [&](std::size_t i) { mass_[i] = inv_mass[i] > 0.0f ? 1.0f / inv_mass[i] : pinned; });
-  for (std::size_t l = 0; l < levels.size(); ++l) {
-    const HierarchyLevel& L = levels[l];
+  for_range(0, inv_mass.size(), [&](std::size_t i) { mass_[i] = inv_mass[i] > 0.0f ? 1.0f / inv_mass[i] : pinned; });
+  for (std::size_t l = 0; l < hierarchy_.levels.size(); ++l) {
+    const HierarchyLevel& L = hierarchy_.levels[l];
     for_range(0, L.vertices.size(), [&](std::size_t k) {
       const Index j = L.vertices[k];
       float m = mass_[j];
@@ -216,6 +210,19 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
       inv_mass_[l][k] = m == pinned ? 0.0f : 1.0f / m;
     });
   }
+  weighed_.assign(inv_mass.begin(), inv_mass.end());
+}
+
+void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) {
+  if (hierarchy_.empty()) return;
+  const auto& levels = hierarchy_.levels;
+
+  // Masses, finest first: a particle's own mass plus its children's shares (infinite where pinned).
+  // mass_ holds the finer level's masses; level l writes only its particles and reads only their
+  // children, which it lacks, so the update is in place. Weighed again only when the masses
+  // changed since the last solve (a viewer's grab pins a vertex live): the comparison costs a
+  // tenth of the weighing.
+  if (!std::equal(inv_mass.begin(), inv_mass.end(), weighed_.begin(), weighed_.end())) weigh(inv_mass);
 
   const std::vector<Index>& particles = levels.front().vertices;  // every level's particles
   for_range(0, particles.size(), [&](std::size_t k) { start_[particles[k]] = p[particles[k]]; });
