@@ -177,6 +177,26 @@ TEST_F(Report, CompareWritesReportPlotsAndStillsThatAgreeWithTheRuns) {
   const std::string& ratio = row[2 + methods.size()];
   EXPECT_NEAR(std::stod(ratio), expected, 5e-3 * std::abs(expected) + 1e-12) << ratio;
   EXPECT_NEAR(std::stod(row[2]), jitter("baseline"), 5e-3 * jitter("baseline"));
+
+  // A response that corrected no vertex (stable's contacts in the solve can hold them all) has no
+  // cost per corrected vertex: n/a, not 0.
+  const std::vector<std::string> per_vertex = table_row(md, "contact response per corrected vertex");
+  ASSERT_EQ(per_vertex.size(), row.size());
+  for (std::size_t k = 0; k < methods.size(); ++k) {
+    const std::string method(drape::to_string(methods[k]));
+    std::ifstream csv(out / "plane" / method / "metrics.csv");
+    std::string line;
+    std::getline(csv, line);  // t,mean_displacement,centre_y,contacts,...
+    long corrected = 0;
+    while (std::getline(csv, line)) {
+      std::stringstream cells(line);
+      std::string cell;
+      for (int c = 0; c <= 3; ++c) std::getline(cells, cell, ',');
+      corrected += std::stol(cell);
+    }
+    EXPECT_EQ(per_vertex[2 + k] == "n/a", corrected == 0) << method << ": " << per_vertex[2 + k] << ", " << corrected
+                                                           << " corrections";
+  }
 }
 
 TEST_F(Report, CompareRefusesBadInputAndWritesNothing) {

@@ -153,10 +153,12 @@ struct Outcome {
   double per_frame(double seconds) const { return 1e3 * seconds / std::max(1, result.frames); }
   /// The response's own cost: its time over the vertex corrections it applied (a response that
   /// keeps more vertices in contact does more work, which is not overhead).
-  double response_ns_per_correction() const {
+  /// None when the response corrected no vertex (stable's contacts in the solve can hold them all).
+  std::optional<double> response_ns_per_correction() const {
     std::size_t corrections = 0;
     for (const SubstepMetrics& r : result.substeps) corrections += r.contacts;
-    return corrections ? 1e9 * result.response_s / static_cast<double>(corrections) : 0.0;
+    if (corrections == 0) return std::nullopt;
+    return 1e9 * result.response_s / static_cast<double>(corrections);
   }
   double window_mean(float SubstepMetrics::*field) const {
     double sum = 0;
@@ -232,7 +234,7 @@ void cost_table(Document& doc, const std::vector<Outcome>& o) {
   const std::vector<std::tuple<std::string, std::string, Value>> costs = {
       {"frame (median, interleaved)", "ms", [&](const Outcome& x) { return d(x.result.ms_per_frame); }},
       {"contact response", "ms", [&](const Outcome& x) { return d(x.per_frame(x.result.response_s)); }},
-      {"contact response per corrected vertex", "ns", [&](const Outcome& x) { return d(x.response_ns_per_correction()); }},
+      {"contact response per corrected vertex", "ns", [](const Outcome& x) { return x.response_ns_per_correction(); }},
       {"contact search", "ms", [&](const Outcome& x) { return d(x.per_frame(x.result.search_s)); }},
       {"constraints", "ms", [&](const Outcome& x) { return d(x.per_frame(x.result.constraints_s)); }},
       {"constraint passes", "1",
@@ -315,9 +317,10 @@ void claims(Document& doc, const std::vector<SceneOutcome>& scenes) {
       const std::string sliding =
           sr ? verdict(std::abs(static_cast<double>(*sr) - 1.0) <= kSlideTolerance, format(sr)) : "n/a";
       const double fr = m.result.ms_per_frame / std::max(base.result.ms_per_frame, 1e-12);
-      const double rr = m.response_ns_per_correction() / std::max(base.response_ns_per_correction(), 1e-12);
+      const auto rr = ratio(m.response_ns_per_correction(), base.response_ns_per_correction());
       const std::string overhead =
-          verdict(rr <= kOverheadTolerance, format(rr) + " per corrected vertex; whole frame " + format(fr));
+          rr ? verdict(*rr <= kOverheadTolerance, format(*rr) + " per corrected vertex; whole frame " + format(fr))
+             : "n/a (the response corrected no vertex; whole frame " + format(fr) + ")";
       rows.push_back({s.plan->name, m.method, trembling, penetration, sliding, overhead});
     }
   }
