@@ -141,7 +141,7 @@ BENCHMARK(BM_StretchPass)->Arg(32)->Arg(64)->Arg(128);
 // The stable response's coarse levels of the stretch solve, every level of an N x N sheet.
 void BM_HierarchySolve(benchmark::State& state) {
   SheetOnSphere s(static_cast<int>(state.range(0)));
-  HierarchySolver hierarchy(s.topology, StepSettings::kHierarchyAll);
+  HierarchySolver hierarchy(s.topology, StepSettings::kHierarchyAll, 2);
   for (auto _ : state) {
     hierarchy.solve(s.state.p, s.state.inv_mass);
     benchmark::ClobberMemory();

@@ -83,7 +83,7 @@ TEST(Hierarchy, NoneForAMeshThatIsNotAGrid) {
 TEST(Hierarchy, LeavesAnInextensibleSheetAlone) {
   const ClothMesh mesh = grid(33, 17);
   const ClothTopology topo = build_topology(mesh);
-  HierarchySolver solver(topo, StepSettings::kHierarchyAll);
+  HierarchySolver solver(topo, StepSettings::kHierarchyAll, 2);
   ASSERT_FALSE(solver.empty());
   const std::vector<float> inv_mass(topo.vertex_count, 1.0f);
   for (const float radius : {0.0f, 0.3f}) {  // flat, then rolled around the z axis: lengths kept
@@ -100,14 +100,14 @@ TEST(Hierarchy, LeavesAnInextensibleSheetAlone) {
   }
 }
 
-// A uniformly stretched sheet is pulled back by the coarse levels alone (one solve halves its mean
-// strain, the next takes it further), and a pinned vertex stays where it is. (Not every edge: the coarse Gauss-Seidel lets the sheet contract about its
+// A uniformly stretched sheet is mostly pulled back by the coarse levels alone, and a pinned vertex
+// stays where it is. (Not every edge: the coarse Gauss-Seidel lets the sheet contract about its
 // centre of mass, which stretches the edges at the pinned corner. The fine pass that follows a
 // solve in the stepper handles those; errors of one substep are far smaller than this.)
 TEST(Hierarchy, PullsAStretchedSheetBackAndKeepsThePins) {
   const ClothMesh mesh = grid(65, 65);
   const ClothTopology topo = build_topology(mesh);
-  HierarchySolver solver(topo, StepSettings::kHierarchyAll);
+  HierarchySolver solver(topo, StepSettings::kHierarchyAll, 4);
   std::vector<float> inv_mass(topo.vertex_count, 1.0f);
   inv_mass[0] = 0.0f;
   std::vector<Vec3> p = mesh.positions;
@@ -120,11 +120,7 @@ TEST(Hierarchy, PullsAStretchedSheetBackAndKeepsThePins) {
   ASSERT_NEAR(mean_strain(), 0.1, 1e-4);
   solver.solve(p, inv_mass);
   EXPECT_EQ(p[0], mesh.positions[0]);
-  const double once = mean_strain();
-  EXPECT_LT(once, 0.06) << "one solve (each level once) measured 0.054";
-  solver.solve(p, inv_mass);  // as the next substep would
-  EXPECT_LT(mean_strain(), 0.75 * once) << "a second solve (measured 0.036): " << mean_strain();
-  EXPECT_EQ(p[0], mesh.positions[0]);
+  EXPECT_LT(mean_strain(), 0.03) << "measured 0.019";
 }
 
 // The problem the hierarchy is for: with one Gauss-Seidel pass per substep, a hanging 64 x 64

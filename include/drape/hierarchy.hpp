@@ -74,18 +74,18 @@ Hierarchy build_hierarchy(const ClothTopology& topology, int max_levels, int min
 class HierarchySolver {
  public:
   HierarchySolver() = default;
-  HierarchySolver(const ClothTopology& topology, int max_levels);
+  HierarchySolver(const ClothTopology& topology, int max_levels, int iterations_per_level);
 
   const Hierarchy& hierarchy() const { return hierarchy_; }
   bool empty() const { return hierarchy_.empty(); }
 
-  /// Projects the coarse levels on p, coarsest first, once each (a second pass over them measured
-  /// no better, docs/contact.md), and carries every level's corrections down to the fine vertices.
-  /// Nothing when empty.
+  /// Projects the coarse levels on p, coarsest first, each `iterations_per_level` times, and carries
+  /// every level's corrections down to the fine vertices. Nothing when empty.
   void solve(std::span<Vec3> p, std::span<const float> inv_mass);
 
  private:
   Hierarchy hierarchy_;
+  int iterations_ = 1;
   std::vector<std::vector<float>> inv_mass_;  ///< per level, by particle (as its `vertices`)
   std::vector<float> mass_;                   ///< masses of the level being weighed, by fine vertex
   std::vector<float> weighed_;                ///< the fine inverse masses inv_mass_ was weighed from

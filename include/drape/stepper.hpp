@@ -43,7 +43,7 @@ struct StepSettings {
   /// levels, kHierarchyAuto every level the grid has for `stable` and none for the paper's two.
   /// Grid cloths only: a mesh cloth runs the plain solver whatever this says.
   int hierarchy_levels = kHierarchyAuto;
-  int hierarchy_iterations = 2;       ///< with the hierarchy: fine stretch passes after the coarse levels and the bending
+  int hierarchy_iterations = 2;       ///< with the hierarchy: passes over each coarse level and the fine stretch
   /// Rate (1/s) at which the cloth's deformation velocities decay toward its rigid motion
   /// (damping.hpp); kDampingAuto is kStableDamping for `stable` and 0 for the paper's two.
   float damping = kDampingAuto;
@@ -124,8 +124,8 @@ class Stepper {
   std::vector<Vec3> predicted_;  ///< p before the constraints (for the velocity update)
   ContactSet contacts_;
   std::vector<VertexCorrection> corrections_;
-  HierarchySolver hierarchy_;  ///< rebuilt only when the levels in use change (a viewer's)
-  int hierarchy_levels_ = 0;
+  HierarchySolver hierarchy_;  ///< rebuilt only when the levels or iterations in use change (a viewer's)
+  int hierarchy_levels_ = 0, hierarchy_iterations_ = 0;
   void update_hierarchy();
   float speculative_margin(const ClothState& state) const;
   SubstepStats stats_;

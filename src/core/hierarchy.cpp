@@ -187,8 +187,8 @@ Hierarchy build_hierarchy(const ClothTopology& topology, int max_levels, int min
   return h;
 }
 
-HierarchySolver::HierarchySolver(const ClothTopology& topology, int max_levels)
-    : hierarchy_(build_hierarchy(topology, max_levels)) {
+HierarchySolver::HierarchySolver(const ClothTopology& topology, int max_levels, int iterations_per_level)
+    : hierarchy_(build_hierarchy(topology, max_levels)), iterations_(iterations_per_level) {
   if (hierarchy_.empty()) return;
   for (const HierarchyLevel& L : hierarchy_.levels) inv_mass_.emplace_back(L.vertices.size(), 0.0f);
   mass_.assign(topology.vertex_count, 0.0f);
@@ -231,14 +231,16 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
     const HierarchyLevel& L = levels[l];
     for_range(0, L.vertices.size(), [&](std::size_t k) { w_[L.vertices[k]] = inv_mass_[l][k]; });
     const std::span<const float> w = w_;
-    const ConstraintGroup& g = L.sides;
-    for (std::size_t c = 0; c < g.colour_count(); ++c)
-      for_range(g.colour_offsets[c], g.colour_offsets[c + 1], [&](std::size_t k) {
-        const DistanceConstraint& s = g.constraints[k];
-        project_unilateral(s.a, s.b, s.rest, p, w);
-      });
-    for (std::size_t c = 0; c + 1 < L.cell_offsets.size(); ++c)
-      for_range(L.cell_offsets[c], L.cell_offsets[c + 1], [&](std::size_t k) { project_cell(L.cells[k], p, w); });
+    for (int it = 0; it < iterations_; ++it) {
+      const ConstraintGroup& g = L.sides;
+      for (std::size_t c = 0; c < g.colour_count(); ++c)
+        for_range(g.colour_offsets[c], g.colour_offsets[c + 1], [&](std::size_t k) {
+          const DistanceConstraint& s = g.constraints[k];
+          project_unilateral(s.a, s.b, s.rest, p, w);
+        });
+      for (std::size_t c = 0; c + 1 < L.cell_offsets.size(); ++c)
+        for_range(L.cell_offsets[c], L.cell_offsets[c + 1], [&](std::size_t k) { project_cell(L.cells[k], p, w); });
+    }
     // The children have not moved since the solve began: they take their parents' displacement.
     for_range(0, L.children.size(), [&](std::size_t k) {
       const HierarchyLevel::Child& child = L.children[k];

@@ -90,9 +90,10 @@ float Stepper::speculative_margin(const ClothState& s) const {
 
 void Stepper::update_hierarchy() {
   const int levels = settings_.hierarchy_levels_in_use();
-  if (levels == hierarchy_levels_) return;
+  if (levels == hierarchy_levels_ && settings_.hierarchy_iterations == hierarchy_iterations_) return;
   hierarchy_levels_ = levels;
-  hierarchy_ = HierarchySolver(topology_, levels);
+  hierarchy_iterations_ = settings_.hierarchy_iterations;
+  hierarchy_ = HierarchySolver(topology_, levels, hierarchy_iterations_);
 }
 
 void Stepper::substep(ClothState& s) {
@@ -132,7 +133,7 @@ void Stepper::substep(ClothState& s) {
     } else {
       hierarchy_.solve(s.p, s.inv_mass);
       project_group(topology_.bending, s.p, s.inv_mass, settings_.bend_compliance, h, bend_lambda_);
-      for (int k = 0; k < settings_.hierarchy_iterations; ++k)
+      for (int k = 0; k < hierarchy_iterations_; ++k)
         project_group(topology_.stretch, s.p, s.inv_mass, settings_.stretch_compliance, h, stretch_lambda_);
     }
     // Solved last, so the substep ends outside the solids; the solids moved over this substep once.
