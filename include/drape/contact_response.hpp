@@ -35,6 +35,27 @@ struct VertexCorrection {
   Vec3 surface_velocity = Vec3::Zero();  ///< weighted mean velocity of the solids' surface at the contacts
 };
 
+/// The running sum of the pushes a vertex receives, and their per-vertex average: the one rule of
+/// the collision step's gather and of the stable response's contacts inside the solve.
+struct CorrectionSum {
+  Vec3 dp = Vec3::Zero();                ///< sum of the pushes
+  Vec3 surface_velocity = Vec3::Zero();  ///< sum of the solids' surface velocities, weighted by push
+  float friction = 0.0f, weight = 0.0f;  ///< sums of mu times push and of the pushes
+  int count = 0;
+  /// A push of `magnitude` along the unit `normal` from `solid` at `point`; `moving`: the solid's
+  /// surface has a velocity there (a resting solid's would add only zeros, so it is skipped).
+  void add(float magnitude, const Vec3& normal, const Solid& solid, const Vec3& point, bool moving) {
+    dp += magnitude * normal;
+    friction += magnitude * solid.friction;
+    if (moving) surface_velocity += magnitude * solid.surface_velocity(point);
+    weight += magnitude;
+    ++count;
+  }
+  /// The average: dp over the count, the pushes' direction, friction and surface velocity weighted
+  /// by push. All zero (contributions 0) when nothing was added.
+  VertexCorrection average() const;
+};
+
 /// Gathers, per vertex, the corrections of all active contacts that touch it. Deterministic and
 /// parallel over vertices (each vertex reads its incident elements; nothing is scattered).
 void gather_corrections(const ClothTopology& topology, std::span<const float> inv_mass, const ContactSet& contacts,

@@ -43,33 +43,22 @@ void project_vertex_contacts(std::span<Vec3> p, std::span<const Vec3> x, std::sp
   const std::size_t ns = contacts.solid_count;
   if (ns == 0 || contacts.vertices.size() == 0) return;
   const std::size_t nv = contacts.vertices.size() / ns;
-  // Vertex i's correction: the per-vertex average of the collision step's gather, for one-corner
-  // elements (each violated contact asks for its depth along its normal); its contacts with every
-  // solid are taken to p[i] by then.
+  // Vertex i's correction: the collision step's per-vertex average (CorrectionSum), each violated
+  // contact asking for its depth along its normal; its contacts with every solid are taken to p[i]
+  // by then.
   auto project = [&](std::size_t i) {
-    Vec3 dp = Vec3::Zero(), surface_velocity = Vec3::Zero();
-    float friction = 0.0f, weight = 0.0f;
-    int count = 0;
-    for (std::size_t s = 0; s < ns; ++s) {
-      const Contact* c = contacts.vertices.active(s * nv + i);
-      if (!c) continue;
-      dp += c->depth * c->normal;
-      friction += c->depth * solids[s].friction;
-      if (!solids[s].velocity.at_rest()) surface_velocity += c->depth * solids[s].surface_velocity(c->point);
-      weight += c->depth;
-      ++count;
-    }
-    if (count == 0) return;
-    dp *= 1.0f / static_cast<float>(count);
-    const float push = dp.norm();
-    if (push <= 0.0f) return;  // opposite pushes of two solids cancelled
-    const Vec3 normal = dp * (1.0f / push);
-    const float per_weight = 1.0f / weight;
-    p[i] += dp;
-    const Vec3 moved = p[i] - x[i] - dt_s * per_weight * surface_velocity;
-    const Vec3 tangential = moved - moved.dot(normal) * normal;
+    CorrectionSum sum;
+    for (std::size_t s = 0; s < ns; ++s)
+      if (const Contact* c = contacts.vertices.active(s * nv + i))
+        sum.add(c->depth, c->normal, solids[s], c->point, !solids[s].velocity.at_rest());
+    const VertexCorrection vc = sum.average();
+    const float push = vc.dp.norm();
+    if (push <= 0.0f) return;  // nothing violated, or opposite pushes of two solids cancelled
+    p[i] += vc.dp;
+    const Vec3 moved = p[i] - x[i] - dt_s * vc.surface_velocity;
+    const Vec3 tangential = moved - moved.dot(vc.normal) * vc.normal;
     const float slip = tangential.norm();
-    const float limit = friction * per_weight * push;
+    const float limit = vc.friction * push;
     p[i] -= slip <= limit ? tangential : Vec3(tangential * (limit / slip));
   };
   for (std::size_t s = 0; s < ns; ++s) {

@@ -30,36 +30,34 @@ std::optional<ResponseMethod> parse_response_method(std::string_view name) {
 
 namespace {
 
-/// Running sums of the contributions a vertex receives.
-struct Accumulator {
-  Vec3 dp = Vec3::Zero();
-  Vec3 normal = Vec3::Zero();
-  Vec3 surface_velocity = Vec3::Zero();
-  float friction = 0.0f, weight = 0.0f;
-  int count = 0;
-
-  /// Eq. (2)-(4) for C(x_1..x_k) = phi(sum_j w_j x_j) - thickness, grad_{x_j} C = w_j n:
-  /// dx_corner = -C w_corner m_corner^-1 n / sum_j w_j^2 m_j^-1.
-  /// `moving`: the solid's surface has a velocity (a resting solid's adds only zeros, skipped).
-  template <std::size_t K>
-  void add(const Contact& c, const std::array<Index, K>& corners, std::size_t corner, std::span<const float> inv_mass,
-           const Solid& solid, bool moving) {
-    float denom = 0.0f;
-    for (std::size_t j = 0; j < K; ++j) denom += c.weights[static_cast<Eigen::Index>(j)] *
-                                                 c.weights[static_cast<Eigen::Index>(j)] * inv_mass[corners[j]];
-    const float own = c.weights[static_cast<Eigen::Index>(corner)] * inv_mass[corners[corner]];
-    if (denom <= 0.0f || own <= 0.0f) return;
-    const float magnitude = c.depth * own / denom;
-    dp += magnitude * c.normal;
-    normal += magnitude * c.normal;
-    friction += magnitude * solid.friction;
-    if (moving) surface_velocity += magnitude * solid.surface_velocity(c.point);
-    weight += magnitude;
-    ++count;
-  }
-};
+/// Eq. (2)-(4) for C(x_1..x_k) = phi(sum_j w_j x_j) - thickness, grad_{x_j} C = w_j n:
+/// dx_corner = -C w_corner m_corner^-1 n / sum_j w_j^2 m_j^-1, added to the corner's sum.
+template <std::size_t K>
+void add_contact(CorrectionSum& sum, const Contact& c, const std::array<Index, K>& corners, std::size_t corner,
+                 std::span<const float> inv_mass, const Solid& solid, bool moving) {
+  float denom = 0.0f;
+  for (std::size_t j = 0; j < K; ++j) denom += c.weights[static_cast<Eigen::Index>(j)] *
+                                               c.weights[static_cast<Eigen::Index>(j)] * inv_mass[corners[j]];
+  const float own = c.weights[static_cast<Eigen::Index>(corner)] * inv_mass[corners[corner]];
+  if (denom <= 0.0f || own <= 0.0f) return;
+  sum.add(c.depth * own / denom, c.normal, solid, c.point, moving);
+}
 
 }  // namespace
+
+VertexCorrection CorrectionSum::average() const {
+  VertexCorrection vc;
+  vc.contributions = count;
+  if (count == 0) return vc;
+  // Reciprocals, then products: three divisions where there were nine.
+  vc.dp = dp * (1.0f / static_cast<float>(count));
+  const float nn = dp.norm();
+  vc.normal = nn > 0.0f ? Vec3(dp * (1.0f / nn)) : Vec3::UnitY();
+  const float per_weight = 1.0f / weight;
+  vc.friction = friction * per_weight;
+  vc.surface_velocity = surface_velocity * per_weight;
+  return vc;
+}
 
 void gather_corrections(const ClothTopology& topology, std::span<const float> inv_mass, const ContactSet& contacts,
                         const std::vector<Solid>& solids, std::span<VertexCorrection> out) {
@@ -77,7 +75,7 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
         if (vc.contributions != 0) vc = VertexCorrection{};
         continue;
       }
-      Accumulator acc;
+      CorrectionSum acc;
       for (std::size_t s = 0; s < ns; ++s) {
         const Solid& solid = solids[s];
         const bool moving = !solid.velocity.at_rest();
@@ -85,34 +83,22 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
           for (std::size_t k = topology.vertex_faces.offsets[i]; k < topology.vertex_faces.offsets[i + 1]; ++k) {
             const Incidence inc = topology.vertex_faces.entries[k];
             if (const Contact* c = contacts.faces.active(s * nf + inc.element))
-              acc.add(*c, topology.triangles[inc.element], inc.corner, inv_mass, solid, moving);
+              add_contact(acc, *c, topology.triangles[inc.element], inc.corner, inv_mass, solid, moving);
           }
         }
         if (ne > 0) {
           for (std::size_t k = topology.vertex_edges.offsets[i]; k < topology.vertex_edges.offsets[i + 1]; ++k) {
             const Incidence inc = topology.vertex_edges.entries[k];
             if (const Contact* c = contacts.edges.active(s * ne + inc.element))
-              acc.add(*c, topology.edges[inc.element], inc.corner, inv_mass, solid, moving);
+              add_contact(acc, *c, topology.edges[inc.element], inc.corner, inv_mass, solid, moving);
           }
         }
         if (nv > 0) {
           if (const Contact* c = contacts.vertices.active(s * nv + i))
-            acc.add(*c, std::array<Index, 1>{static_cast<Index>(i)}, 0, inv_mass, solid, moving);
+            add_contact(acc, *c, std::array<Index, 1>{static_cast<Index>(i)}, 0, inv_mass, solid, moving);
         }
       }
-      vc.contributions = acc.count;
-      if (acc.count == 0) {
-        vc.dp = vc.normal = vc.surface_velocity = Vec3::Zero();
-        vc.friction = 0.0f;
-        continue;
-      }
-      // Reciprocals, then products: three divisions where there were nine.
-      vc.dp = acc.dp * (1.0f / static_cast<float>(acc.count));
-      const float nn = acc.normal.norm();
-      vc.normal = nn > 0.0f ? Vec3(acc.normal * (1.0f / nn)) : Vec3::UnitY();
-      const float per_weight = 1.0f / acc.weight;
-      vc.friction = acc.friction * per_weight;
-      vc.surface_velocity = acc.surface_velocity * per_weight;
+      vc = acc.average();
     }
   });
 }
