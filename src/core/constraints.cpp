@@ -1,7 +1,6 @@
 #include <drape/constraints.hpp>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
+#include <drape/parallel.hpp>
 
 #include <cmath>
 
@@ -24,9 +23,8 @@ void project_group(const ConstraintGroup& group, std::span<Vec3> p, std::span<co
   constexpr std::size_t grain = 256;
   for (std::size_t c = 0; c < group.colour_count(); ++c) {
     const std::size_t begin = group.colour_offsets[c], end = group.colour_offsets[c + 1];
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, grain), [&](const auto& range) {
-      for (std::size_t k = range.begin(); k != range.end(); ++k)
-        project_distance(group.constraints[k], p, inv_mass, alpha_tilde, lambda[k]);
+    parallel_each(begin, end, grain, [&](std::size_t k) {
+      project_distance(group.constraints[k], p, inv_mass, alpha_tilde, lambda[k]);
     });
   }
 }

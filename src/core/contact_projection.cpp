@@ -1,7 +1,6 @@
 #include <drape/contact_projection.hpp>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
+#include <drape/parallel.hpp>
 
 namespace drape {
 namespace {
@@ -66,13 +65,11 @@ void project_vertex_contacts(std::span<Vec3> p, std::span<const Vec3> x, std::sp
     const bool moving = elapsed > 0.0f && !solid.velocity.at_rest();
     const bool last = s + 1 == ns;  // the last solid's pass also projects: one pass for one solid
     solid.shape.visit([&](const auto& shape) {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 2048), [&](const auto& range) {
-        for (std::size_t i = range.begin(); i != range.end(); ++i) {
-          if (inv_mass[i] <= 0.0f) continue;
-          if (contacts.vertices.found(s * nv + i))
-            carry(solid, shape, moving, p[i], elapsed, thickness, contacts.vertices.contacts[s * nv + i]);
-          if (last) project(i);
-        }
+      parallel_each(0, nv, 2048, [&](std::size_t i) {
+        if (inv_mass[i] <= 0.0f) return;
+        if (contacts.vertices.found(s * nv + i))
+          carry(solid, shape, moving, p[i], elapsed, thickness, contacts.vertices.contacts[s * nv + i]);
+        if (last) project(i);
       });
     });
   }

@@ -1,8 +1,6 @@
 #include <drape/contact_response.hpp>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
+#include <drape/parallel.hpp>
 
 namespace drape {
 
@@ -68,7 +66,7 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
   }
   const std::size_t nf = contacts.faces.size() / ns, ne = contacts.edges.size() / ns,
                     nv = contacts.vertices.size() / ns;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, out.size(), 1024), [&](const auto& range) {
+  parallel_chunks(0, out.size(), 1024, [&](const ChunkRange& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       VertexCorrection& vc = out[i];
       if (!contacts.touched[i]) {
@@ -105,9 +103,9 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
 
 std::size_t apply_response(ResponseMethod method, float dt_s, std::span<const VertexCorrection> corrections,
                            std::span<Vec3> v) {
-  return tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, v.size(), 1024), std::size_t{0},
-      [&](const auto& range, std::size_t corrected) {
+  return parallel_fold(
+      0, v.size(), 1024, std::size_t{0},
+      [&](const ChunkRange& range, std::size_t corrected) {
         for (std::size_t i = range.begin(); i != range.end(); ++i) {
           const VertexCorrection& c = corrections[i];
           if (c.contributions == 0) continue;

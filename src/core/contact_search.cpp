@@ -1,7 +1,6 @@
 #include <drape/contact_search.hpp>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
+#include <drape/parallel.hpp>
 
 #include <algorithm>
 #include <array>
@@ -282,7 +281,7 @@ struct AtomicStats {
 /// Runs per_element(e) -> ElementResult over [0, count) in parallel chunks, counting once per chunk.
 template <class F>
 void parallel_elements(std::size_t count, F&& per_element, AtomicStats& totals) {
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 512), [&](const auto& range) {
+  parallel_chunks(0, count, 512, [&](const ChunkRange& range) {
     std::size_t culled = 0, in_contact = 0, iterations = 0;
     for (std::size_t e = range.begin(); e != range.end(); ++e) {
       const ElementResult r = per_element(e);
@@ -340,9 +339,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
       SlotState* vertex_state = out.vertices.state.data() + s * nv;
       Contact* vertices = out.vertices.contacts.data() + s * nv;
       if (nv == 0) {  // no vertex contacts: the samples only cull
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, topology.vertex_count, 512), [&](const auto& range) {
-          for (std::size_t i = range.begin(); i != range.end(); ++i) phi[i] = shape.phi(x[i]);
-        });
+        parallel_each(0, topology.vertex_count, 512, [&](std::size_t i) { phi[i] = shape.phi(x[i]); });
       } else parallel_elements(nv, [&](std::size_t i) -> ElementResult {
         const SdfSample sdf = shape.sample(x[i]);
         phi[i] = sdf.phi;

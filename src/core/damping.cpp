@@ -1,8 +1,7 @@
 #include <drape/damping.hpp>
+#include <drape/parallel.hpp>
 
 #include <Eigen/Eigenvalues>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_reduce.h>
 
 #include <array>
 
@@ -42,11 +41,11 @@ struct Moments {
 }  // namespace
 
 RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::span<const float> inv_mass) {
-  // parallel_deterministic_reduce splits the range the same way for any thread count, so the
-  // sums, and every damped velocity, are bit for bit reproducible.
-  const Moments m = tbb::parallel_deterministic_reduce(
-      tbb::blocked_range<std::size_t>(0, x.size(), 4096), Moments{},
-      [&](const auto& range, Moments acc) {
+  // Split the same way for any thread count, so the sums, and every damped velocity, are bit for
+  // bit reproducible.
+  const Moments m = parallel_deterministic_fold(
+      0, x.size(), 4096, Moments{},
+      [&](const ChunkRange& range, Moments acc) {
         for (std::size_t i = range.begin(); i != range.end(); ++i)
           if (inv_mass[i] > 0.0f) acc.add(x[i], v[i], 1.0 / static_cast<double>(inv_mass[i]));
         return acc;

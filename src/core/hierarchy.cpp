@@ -1,7 +1,6 @@
 #include <drape/hierarchy.hpp>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
+#include <drape/parallel.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -40,19 +39,8 @@ AxisParents axis_parents(int k, const std::vector<int>& coarse) {
   return {2, {lo, hi}, {1.0f - t, t}};
 }
 
-/// Runs f(k) for k in [begin, end): on this thread when the range is small (a coarse level's colours
-/// are a few dozen constraints, cheaper here than waking the others).
-template <class F>
-void for_range(std::size_t begin, std::size_t end, F&& f) {
-  constexpr std::size_t grain = 256;
-  if (end - begin <= grain) {
-    for (std::size_t k = begin; k != end; ++k) f(k);
-    return;
-  }
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, grain), [&](const auto& range) {
-    for (std::size_t k = range.begin(); k != range.end(); ++k) f(k);
-  });
-}
+/// A coarse level's colours are a few dozen constraints: cheaper on this thread than waking the others.
+constexpr std::size_t kGrain = 256;
 
 /// |p_a - p_b| <= rest, by inverse masses; nothing when the pair is closer.
 inline void project_unilateral(Index a, Index b, float rest, std::span<Vec3> p, std::span<const float> inv_mass) {
@@ -198,10 +186,11 @@ HierarchySolver::HierarchySolver(const ClothTopology& topology, int max_levels, 
 
 void HierarchySolver::weigh(std::span<const float> inv_mass) {
   constexpr float pinned = std::numeric_limits<float>::infinity();
-  for_range(0, inv_mass.size(), [&](std::size_t i) { mass_[i] = inv_mass[i] > 0.0f ? 1.0f / inv_mass[i] : pinned; });
+  parallel_each(0, inv_mass.size(), kGrain,
+                [&](std::size_t i) { mass_[i] = inv_mass[i] > 0.0f ? 1.0f / inv_mass[i] : pinned; });
   for (std::size_t l = 0; l < hierarchy_.levels.size(); ++l) {
     const HierarchyLevel& L = hierarchy_.levels[l];
-    for_range(0, L.vertices.size(), [&](std::size_t k) {
+    parallel_each(0, L.vertices.size(), kGrain, [&](std::size_t k) {
       const Index j = L.vertices[k];
       float m = mass_[j];
       for (std::size_t e = L.child_offsets[k]; e != L.child_offsets[k + 1]; ++e)
@@ -225,24 +214,25 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
   if (!std::equal(inv_mass.begin(), inv_mass.end(), weighed_.begin(), weighed_.end())) weigh(inv_mass);
 
   const std::vector<Index>& particles = levels.front().vertices;  // every level's particles
-  for_range(0, particles.size(), [&](std::size_t k) { start_[particles[k]] = p[particles[k]]; });
+  parallel_each(0, particles.size(), kGrain, [&](std::size_t k) { start_[particles[k]] = p[particles[k]]; });
 
   for (std::size_t l = levels.size(); l-- > 0;) {
     const HierarchyLevel& L = levels[l];
-    for_range(0, L.vertices.size(), [&](std::size_t k) { w_[L.vertices[k]] = inv_mass_[l][k]; });
+    parallel_each(0, L.vertices.size(), kGrain, [&](std::size_t k) { w_[L.vertices[k]] = inv_mass_[l][k]; });
     const std::span<const float> w = w_;
     for (int it = 0; it < iterations_; ++it) {
       const ConstraintGroup& g = L.sides;
       for (std::size_t c = 0; c < g.colour_count(); ++c)
-        for_range(g.colour_offsets[c], g.colour_offsets[c + 1], [&](std::size_t k) {
+        parallel_each(g.colour_offsets[c], g.colour_offsets[c + 1], kGrain, [&](std::size_t k) {
           const DistanceConstraint& s = g.constraints[k];
           project_unilateral(s.a, s.b, s.rest, p, w);
         });
       for (std::size_t c = 0; c + 1 < L.cell_offsets.size(); ++c)
-        for_range(L.cell_offsets[c], L.cell_offsets[c + 1], [&](std::size_t k) { project_cell(L.cells[k], p, w); });
+        parallel_each(L.cell_offsets[c], L.cell_offsets[c + 1], kGrain,
+                      [&](std::size_t k) { project_cell(L.cells[k], p, w); });
     }
     // The children have not moved since the solve began: they take their parents' displacement.
-    for_range(0, L.children.size(), [&](std::size_t k) {
+    parallel_each(0, L.children.size(), kGrain, [&](std::size_t k) {
       const HierarchyLevel::Child& child = L.children[k];
       if (inv_mass[child.vertex] == 0.0f) return;
       Vec3 d = Vec3::Zero();

@@ -1,7 +1,6 @@
 #include <drape/sdf.hpp>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
+#include <drape/parallel.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -36,7 +35,7 @@ SolidSample nearest_solid(const std::vector<Solid>& solids, const Vec3& x) {
 }
 
 void nearest_solids(const std::vector<Solid>& solids, std::span<const Vec3> x, std::span<SolidSample> out) {
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, x.size(), 2048), [&](const auto& range) {
+  parallel_chunks(0, x.size(), 2048, [&](const ChunkRange& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i)
       out[i] = {{std::numeric_limits<float>::infinity(), Vec3::UnitY()}, 0};
     for (std::size_t k = 0; k < solids.size(); ++k) {

@@ -1,8 +1,6 @@
 #include <drape/stepper.hpp>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
+#include <drape/parallel.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -16,12 +14,8 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-template <class F>
-void parallel_vertices(std::size_t n, F&& f) {
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 2048), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) f(i);
-  });
-}
+/// Vertices per chunk of the stepper's own loops (a few nanoseconds of work each).
+constexpr std::size_t kVertexGrain = 2048;
 
 }  // namespace
 
@@ -78,9 +72,9 @@ float Stepper::speculative_margin(const ClothState& s) const {
   // Far enough to catch every element that can reach a solid during the next substep: twice the
   // largest distance a vertex moved in this one, plus what gravity adds.
   const float h = settings_.substep_dt();
-  const float fastest = tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, s.size(), 4096), 0.0f,
-      [&](const auto& range, float m) {
+  const float fastest = parallel_fold(
+      0, s.size(), 4096, 0.0f,
+      [&](const ChunkRange& range, float m) {
         for (std::size_t i = range.begin(); i != range.end(); ++i) m = std::max(m, s.v[i].squaredNorm());
         return m;
       },
@@ -110,7 +104,7 @@ void Stepper::substep(ClothState& s) {
   const float rate = settings_.damping_in_use();
   const RigidMotion rigid = rate > 0.0f ? rigid_motion(s.x, s.v, s.inv_mass) : RigidMotion{};
   const float kept = kept_fraction(rate, h);
-  parallel_vertices(s.size(), [&](std::size_t i) {
+  parallel_each(0, s.size(), kVertexGrain, [&](std::size_t i) {
     if (s.inv_mass[i] > 0.0f) {
       if (rate > 0.0f) s.v[i] = damped(s.v[i], s.x[i], rigid, kept);
       s.v[i] += h * g;
@@ -147,7 +141,7 @@ void Stepper::substep(ClothState& s) {
   // arithmetic: in float32 the difference of two positions metres from the origin loses ~1e-4 m/s
   // per substep, while the constraint correction alone is small and exact when nothing corrects it.
   t0 = Clock::now();
-  parallel_vertices(s.size(), [&](std::size_t i) {
+  parallel_each(0, s.size(), kVertexGrain, [&](std::size_t i) {
     s.v[i] += (s.p[i] - predicted_[i]) / h;
     s.x[i] = s.p[i];
   });

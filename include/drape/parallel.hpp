@@ -1,0 +1,57 @@
+#pragma once
+// How the core splits its loops over threads. A loop too small to split runs on the calling thread
+// without entering the scheduler: waking the other workers for one chunk costs a few microseconds
+// (measured on the 2-core machine, docs/performance.md), as much as a 32 x 32 cloth's whole loop, and
+// a substep runs some twenty loops. Results never depend on the split: every loop that uses these
+// writes each element from one iteration only, and the reductions are exact (counts, maxima) or
+// split the same way for any thread count.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <cstddef>
+
+namespace drape {
+
+using ChunkRange = tbb::blocked_range<std::size_t>;
+
+/// body(ChunkRange) over [begin, end) in chunks of at least `grain` elements: in parallel, or at once
+/// on this thread when the range is no bigger than one split would leave.
+template <class Body>
+void parallel_chunks(std::size_t begin, std::size_t end, std::size_t grain, Body&& body) {
+  const ChunkRange all(begin, end, grain);
+  if (!all.is_divisible()) {
+    if (!all.empty()) body(all);
+    return;
+  }
+  tbb::parallel_for(all, body);
+}
+
+/// f(i) for every i in [begin, end), chunked as parallel_chunks does.
+template <class F>
+void parallel_each(std::size_t begin, std::size_t end, std::size_t grain, F&& f) {
+  parallel_chunks(begin, end, grain, [&](const ChunkRange& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) f(i);
+  });
+}
+
+/// body(ChunkRange, T) -> T folded over [begin, end) from `identity`, chunks joined with `join`.
+/// Only for exact, order-free joins (integer sums, maxima): a float sum would depend on the split.
+template <class T, class Body, class Join>
+T parallel_fold(std::size_t begin, std::size_t end, std::size_t grain, T identity, Body&& body, Join&& join) {
+  const ChunkRange all(begin, end, grain);
+  if (!all.is_divisible()) return all.empty() ? identity : body(all, identity);
+  return tbb::parallel_reduce(all, identity, body, join);
+}
+
+/// parallel_fold for any join, floating-point sums too: the range is split the same way whatever
+/// the thread count (tbb::parallel_deterministic_reduce), so the result is the same to the bit.
+template <class T, class Body, class Join>
+T parallel_deterministic_fold(std::size_t begin, std::size_t end, std::size_t grain, T identity, Body&& body,
+                              Join&& join) {
+  const ChunkRange all(begin, end, grain);
+  if (!all.is_divisible()) return all.empty() ? identity : body(all, identity);
+  return tbb::parallel_deterministic_reduce(all, identity, body, join);
+}
+
+}  // namespace drape
