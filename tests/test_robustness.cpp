@@ -224,8 +224,9 @@ void expect_same_run(const fs::path& a, const fs::path& b) {
   for (const auto& entry : fs::directory_iterator(a / "frames")) frames.push_back(entry.path().filename().string());
   EXPECT_EQ(std::distance(fs::directory_iterator(b / "frames"), fs::directory_iterator{}),
             static_cast<std::ptrdiff_t>(frames.size()));
-  for (const std::string& f : frames) ASSERT_EQ(read(a / "frames" / f), read(b / "frames" / f)) << f;
-  EXPECT_EQ(read(a / "metrics.csv"), read(b / "metrics.csv"));
+  // Compared whole, reported by name: the files run to kilobytes.
+  for (const std::string& f : frames) ASSERT_TRUE(read(a / "frames" / f) == read(b / "frames" / f)) << f << " differs";
+  EXPECT_TRUE(read(a / "metrics.csv") == read(b / "metrics.csv")) << "metrics.csv differs";
   nlohmann::json sa = read_json(a / "summary.json"), sb = read_json(b / "summary.json");
   for (nlohmann::json* s : {&sa, &sb}) {
     for (const char* key : {"time_s", "wall_time_s", "threads"}) s->erase(key);
@@ -243,27 +244,38 @@ io::RunOptions writing_to(const fs::path& dir) {
   return options;
 }
 
+// The stepper's own state goes into the checkpoint too: its clock (a moving solid is placed by it)
+// and, for `stable`, the last search's contacts, which the next substep's solve projects.
 TEST_F(Robustness, AnInterruptedRunResumesToTheSameBits) {
-  const io::Scene scene = small_scene({});
-  io::run_scene(scene, writing_to(dir_ / "whole"));
+  const io::Scene sphere = small_scene({});
+  const io::Scene stable = small_scene({"method=stable", "cloth.resolution=32", "cloth.translation=[0,0.26,0]"});
+  const io::Scene rising = io::load_scene(std::string(DRAPE_SOURCE_DIR) + "/scenes/rising_plane.json",
+                                          {"cloth.resolution=12", "cloth.translation=[0,-0.27,0]", "duration=null",
+                                           "frames=20", "metrics.window=[0.05, 0.2]", "metrics.penetration_after=0.05"});
+  for (const io::Scene* scene : {&sphere, &stable, &rising}) {
+    const std::string name = scene->name + "_" + std::string(drape::to_string(scene->step.method));
+    SCOPED_TRACE(name);
+    const fs::path whole = dir_ / (name + "_whole"), parts = dir_ / (name + "_parts");
+    io::run_scene(*scene, writing_to(whole));
 
-  std::atomic<bool> stop{false};
-  io::RunOptions options = writing_to(dir_ / "parts");
-  options.stop = &stop;
-  options.on_frame = [&](int done, int) { stop = done == 10; };
-  const io::RunResult first = io::run_scene(scene, options);
-  EXPECT_TRUE(first.interrupted);
-  EXPECT_EQ(first.frames, 10);
-  EXPECT_EQ(read_json(dir_ / "parts" / "summary.json")["interrupted"], true);
+    std::atomic<bool> stop{false};
+    io::RunOptions options = writing_to(parts);
+    options.stop = &stop;
+    options.on_frame = [&](int done, int) { stop = done == 10; };
+    const io::RunResult first = io::run_scene(*scene, options);
+    EXPECT_TRUE(first.interrupted);
+    EXPECT_EQ(first.frames, 10);
+    EXPECT_EQ(read_json(parts / "summary.json")["interrupted"], true);
 
-  const io::ResumePoint point = io::prepare_resume(dir_ / "parts");
-  EXPECT_EQ(point.checkpoint.frame, 10);
-  io::RunOptions rest;
-  rest.out_dir = dir_ / "parts";
-  const io::RunResult second = io::run_scene(point.scene, rest, &point.checkpoint);
-  EXPECT_FALSE(second.interrupted);
-  EXPECT_EQ(second.frames, 20);
-  expect_same_run(dir_ / "whole", dir_ / "parts");
+    const io::ResumePoint point = io::prepare_resume(parts);
+    EXPECT_EQ(point.checkpoint.frame, 10);
+    io::RunOptions rest;
+    rest.out_dir = parts;
+    const io::RunResult second = io::run_scene(point.scene, rest, &point.checkpoint);
+    EXPECT_FALSE(second.interrupted);
+    EXPECT_EQ(second.frames, 20);
+    expect_same_run(whole, parts);
+  }
 }
 
 TEST_F(Robustness, ACrashedRunResumesFromItsLastCheckpoint) {

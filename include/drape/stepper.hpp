@@ -69,6 +69,15 @@ struct StepSettings {
 /// Sets the velocities of a state released at velocity v0 (see the leapfrog note above).
 void release(ClothState& state, const Vec3& v0, const StepSettings& settings);
 
+/// What a substep leaves to the next besides the cloth's state: the clock, which places moving
+/// solids, and the speculative margin of the last search, whose vertex contacts the `stable`
+/// response projects in the next solve. With the state, all a stopped run needs to go on to the
+/// same bits (Stepper::resume).
+struct StepperCarry {
+  double time = 0.0;
+  float vertex_margin = 0.0f;
+};
+
 /// Wall time and work of the last substep, by phase (the Speed issue's split).
 struct SubstepStats {
   double predict_s = 0, constraints_s = 0, search_s = 0, response_s = 0;
@@ -82,6 +91,13 @@ class Stepper {
 
   void substep(ClothState& state);
   void frame(ClothState& state);  ///< `substeps` substeps
+
+  /// What the next substep takes from the last one, besides `state` (for checkpoints).
+  StepperCarry carry() const { return {time_, vertex_margin_}; }
+  /// Takes a new stepper to where the one that returned `carry` stood, its cloth at `state`: the
+  /// clock and the solids' placements then, and the last search done again on state.x (the
+  /// response since changed only velocities), so the next substep is the one it would have run.
+  void resume(const ClothState& state, const StepperCarry& carry);
 
   const StepSettings& settings() const { return settings_; }
   StepSettings& settings() { return settings_; }
@@ -128,6 +144,8 @@ class Stepper {
   int hierarchy_levels_ = 0, hierarchy_iterations_ = 0;
   void update_hierarchy();
   float speculative_margin(const ClothState& state) const;
+  float vertex_margin_ = 0.0f;  ///< of the last search
+  void search_contacts(const ClothState& state);  ///< step 4's search, with vertex_margin_
   SubstepStats stats_;
 };
 

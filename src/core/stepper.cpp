@@ -150,15 +150,27 @@ void Stepper::substep(ClothState& s) {
   // 4. Collision handling: deepest points of faces, edges and vertices, then the velocity response,
   // against the solids where they are at the end of the substep.
   t0 = Clock::now();
-  ContactSettings search = settings_.contact;
-  if (stable) search.vertex_margin = speculative_margin(s);
-  find_contacts(topology_, s.x, solids_, search, contacts_, stats_.search);
+  vertex_margin_ = stable ? speculative_margin(s) : 0.0f;
+  search_contacts(s);
   stats_.search_s = seconds_since(t0);
 
   t0 = Clock::now();
   gather_corrections(topology_, s.inv_mass, contacts_, solids_, corrections_);
   stats_.corrected_vertices = apply_response(settings_.method, h, corrections_, s.v);
   stats_.response_s = seconds_since(t0);
+}
+
+void Stepper::search_contacts(const ClothState& s) {
+  ContactSettings search = settings_.contact;
+  search.vertex_margin = vertex_margin_;
+  find_contacts(topology_, s.x, solids_, search, contacts_, stats_.search);
+}
+
+void Stepper::resume(const ClothState& state, const StepperCarry& carry) {
+  time_ = carry.time;
+  vertex_margin_ = carry.vertex_margin;
+  place_solids();
+  search_contacts(state);
 }
 
 void Stepper::frame(ClothState& state) {

@@ -14,7 +14,7 @@ namespace {
 
 constexpr char kMagic[8] = {'d', 'r', 'a', 'p', 'e', 'c', 'k', 'p'};
 /// Bumped whenever the layout changes: a checkpoint of another version is refused, never misread.
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;  // 2: the stepper's carry-over
 
 class Writer {
  public:
@@ -130,6 +130,8 @@ void write_checkpoint(const fs::path& file, const Checkpoint& c) {
   w.value(c.frame);
   w.values(c.x);
   w.values(c.v);
+  w.value(c.stepper.time);
+  w.value(c.stepper.vertex_margin);
   const MetricsRecorder::Progress& m = c.metrics;
   w.values(m.previous_x);
   w.values(m.previous_phi);
@@ -167,6 +169,8 @@ Checkpoint read_checkpoint(const fs::path& file) {
   c.frame = r.value<int>();
   c.x = r.values<Vec3>();
   c.v = r.values<Vec3>();
+  c.stepper.time = r.value<double>();
+  c.stepper.vertex_margin = r.value<float>();
   MetricsRecorder::Progress& m = c.metrics;
   m.previous_x = r.values<Vec3>();
   m.previous_phi = r.values<float>();

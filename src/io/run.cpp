@@ -232,6 +232,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpo
   if (resume) {
     state.x = resume->x;
     state.v = resume->v;
+    stepper.resume(state, resume->stepper);
     recorder.restore(resume->metrics);
     guard.last_strain = resume->last_strain;
     guard.strain_growth = resume->strain_growth;
@@ -257,6 +258,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpo
     c.frame = result.frames;
     c.x = state.x;
     c.v = state.v;
+    c.stepper = stepper.carry();
     c.metrics = recorder.progress();
     c.last_strain = guard.last_strain;
     c.strain_growth = guard.strain_growth;

@@ -62,6 +62,7 @@ struct RunResult {
 struct Checkpoint {
   int frame = 0;  ///< frames done
   std::vector<Vec3> x, v;
+  StepperCarry stepper;  ///< the stepper's own carry-over (clock, last search's margin)
   MetricsRecorder::Progress metrics;
   float last_strain = 0.0f;  ///< the strain guard's history (StateGuard)
   int strain_growth = 0;
