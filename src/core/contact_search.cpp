@@ -141,12 +141,14 @@ Vec3 shortest_in_hull(std::span<const Vec3> g) {
 
 /// Projected gradient descent x <- P(x - step grad phi(x)) with a halving line search; phi never increases.
 /// Starts from the deepest of the corners and the centroid, so it is never worse than a vertex test.
-template <class S, class E>
-[[gnu::noinline]] SurfacePoint descend(const S& shape, const E& element, const ContactSettings& settings) {
+/// corner_sample(k) is the field at corner k (the search has it from its vertex pass).
+template <class S, class E, class CornerSample>
+[[gnu::noinline]] SurfacePoint descend(const S& shape, const E& element, const ContactSettings& settings,
+                                       CornerSample&& corner_sample) {
   SurfacePoint best{element.centroid(), Vec3::Constant(1.0f / E::corners), shape.sample(element.centroid()), 0};
   if constexpr (E::corners == 2) best.bary.z() = 0.0f;
   for (int k = 0; k < E::corners; ++k) {
-    const SdfSample s = shape.sample(element.corner(k));
+    const SdfSample s = corner_sample(k);
     if (s.phi < best.sdf.phi) best = {element.corner(k), corner_weights(k), s, 0};
   }
   // Line search over the steps alpha, alpha/2, alpha/4, ... along -direction (alpha capped as
@@ -245,12 +247,18 @@ template <class S, class E>
   }
 }
 
+/// The field at each corner of `element`, sampled.
 template <class S, class E>
-SurfacePoint deepest(const S& shape, const E& element, const ContactSettings& settings) {
+auto sampled_corners(const S& shape, const E& element) {
+  return [&](int k) { return shape.sample(element.corner(k)); };
+}
+
+template <class S, class E, class CornerSample>
+SurfacePoint deepest(const S& shape, const E& element, const ContactSettings& settings, CornerSample&& corner_sample) {
   if constexpr (has_closed_form<S>) {
     if (settings.closed_form) return closed_form(shape, element);
   }
-  return descend(shape, element, settings);
+  return descend(shape, element, settings, corner_sample);
 }
 
 /// What the search did with one element: returned by value, so a chunk's counters stay in
@@ -263,11 +271,11 @@ struct ElementResult {
 
 /// Searches one element (unless `culled`: its bounding spheres are beyond the contact band); when
 /// it is found, its contact is written to `out`.
-template <class S, class E>
+template <class S, class E, class CornerSample>
 ElementResult search_element(const S& shape, const E& element, bool culled, const ContactSettings& settings,
-                             Contact& out) {
+                             CornerSample&& corner_sample, Contact& out) {
   if (culled) return {SlotState::Culled};
-  const SurfacePoint p = deepest(shape, element, settings);
+  const SurfacePoint p = deepest(shape, element, settings, corner_sample);
   const float depth = settings.thickness - p.sdf.phi;
   if (depth <= 0.0f) return {SlotState::Searched, false, p.iterations};
   out = {p.bary, p.sdf.grad, depth, p.point};
@@ -300,17 +308,26 @@ void parallel_elements(std::size_t count, F&& per_element, AtomicStats& totals) 
 
 SurfacePoint deepest_point_on_triangle(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
                                        const ContactSettings& settings) {
-  return shape.visit([&](const auto& typed) { return deepest(typed, TriangleElement{a, b, c}, settings); });
+  return shape.visit([&](const auto& typed) {
+    const TriangleElement element{a, b, c};
+    return deepest(typed, element, settings, sampled_corners(typed, element));
+  });
 }
 
 SurfacePoint deepest_point_on_segment(const Shape& shape, const Vec3& a, const Vec3& b,
                                       const ContactSettings& settings) {
-  return shape.visit([&](const auto& typed) { return deepest(typed, SegmentElement{a, b}, settings); });
+  return shape.visit([&](const auto& typed) {
+    const SegmentElement element{a, b};
+    return deepest(typed, element, settings, sampled_corners(typed, element));
+  });
 }
 
 SurfacePoint descend_on_triangle(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
                                  const ContactSettings& settings) {
-  return shape.visit([&](const auto& typed) { return descend(typed, TriangleElement{a, b, c}, settings); });
+  return shape.visit([&](const auto& typed) {
+    const TriangleElement element{a, b, c};
+    return descend(typed, element, settings, sampled_corners(typed, element));
+  });
 }
 
 void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const std::vector<Solid>& solids,
@@ -325,24 +342,38 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
   out.vertices.resize(nv * ns);
 
   out.vertex_phi.resize(topology.vertex_count);
+  out.vertex_grad.resize(topology.vertex_count);
   out.touched.assign(topology.vertex_count, 0);
   // Corners of neighbouring elements are marked by several threads: all store the same 1.
   auto touch = [&](auto&&... corners) {
     (std::atomic_ref<std::uint8_t>(out.touched[corners]).store(1, std::memory_order_relaxed), ...);
   };
   const std::span<float> phi(out.vertex_phi);
+  const std::span<Vec3> grad(out.vertex_grad);
   AtomicStats totals;
   for (std::size_t s = 0; s < ns; ++s) {
     // One dispatch per solid: the loops below are compiled for the concrete primitive type.
     solids[s].shape.visit([&](const auto& shape) {
-      // Every vertex is sampled once: its own contact, and the bound that culls the elements around it.
+      using S = std::decay_t<decltype(shape)>;
+      // Every vertex is sampled once: its own contact, the bound that culls the elements around it,
+      // and the corners' field where the elements are searched by descent.
+      const bool descends = !has_closed_form<S> || !settings.closed_form;
       SlotState* vertex_state = out.vertices.state.data() + s * nv;
       Contact* vertices = out.vertices.contacts.data() + s * nv;
-      if (nv == 0) {  // no vertex contacts: the samples only cull
-        parallel_each(0, topology.vertex_count, 512, [&](std::size_t i) { phi[i] = shape.phi(x[i]); });
+      if (nv == 0) {  // no vertex contacts: the samples only cull (and start the descents)
+        parallel_each(0, topology.vertex_count, 512, [&](std::size_t i) {
+          if (!descends) {
+            phi[i] = shape.phi(x[i]);
+            return;
+          }
+          const SdfSample sdf = shape.sample(x[i]);
+          phi[i] = sdf.phi;
+          grad[i] = sdf.grad;
+        });
       } else parallel_elements(nv, [&](std::size_t i) -> ElementResult {
         const SdfSample sdf = shape.sample(x[i]);
         phi[i] = sdf.phi;
+        if (descends) grad[i] = sdf.grad;
         const float depth = settings.thickness - sdf.phi;
         const bool found = depth > -settings.vertex_margin;
         vertex_state[i] = found ? SlotState::Found : SlotState::Searched;
@@ -350,13 +381,18 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
         if (depth > 0.0f) touch(i);
         return {vertex_state[i], depth > 0.0f};
       }, totals);
+      // The field at an element's corner k, from the vertex pass.
+      auto corner_of = [&](const auto& corners) {
+        return [&](int k) { return SdfSample{phi[corners[k]], grad[corners[k]]}; };
+      };
       SlotState* face_state = out.faces.state.data() + s * nf;
       Contact* faces = out.faces.contacts.data() + s * nf;
       parallel_elements(nf, [&](std::size_t f) {
         const Triangle& t = topology.triangles[f];
         const TriangleElement element{x[t[0]], x[t[1]], x[t[2]]};
-        const ElementResult r = search_element(
-            shape, element, element.beyond(settings.thickness, phi[t[0]], phi[t[1]], phi[t[2]]), settings, faces[f]);
+        const ElementResult r =
+            search_element(shape, element, element.beyond(settings.thickness, phi[t[0]], phi[t[1]], phi[t[2]]),
+                           settings, corner_of(t), faces[f]);
         face_state[f] = r.state;
         if (r.state == SlotState::Found) touch(t[0], t[1], t[2]);
         return r;
@@ -366,8 +402,8 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
       parallel_elements(ne, [&](std::size_t e) {
         const Edge& ed = topology.edges[e];
         const SegmentElement element{x[ed[0]], x[ed[1]]};
-        const ElementResult r =
-            search_element(shape, element, element.beyond(settings.thickness, phi[ed[0]], phi[ed[1]]), settings, edges[e]);
+        const ElementResult r = search_element(
+            shape, element, element.beyond(settings.thickness, phi[ed[0]], phi[ed[1]]), settings, corner_of(ed), edges[e]);
         edge_state[e] = r.state;
         if (r.state == SlotState::Found) touch(ed[0], ed[1]);
         return r;
