@@ -1,10 +1,10 @@
 #pragma once
 // How the core splits its loops over threads. A loop too small to split runs on the calling thread
-// without entering the scheduler: waking the other workers for one chunk costs a few microseconds
-// (measured on the 2-core machine, docs/performance.md), as much as a 32 x 32 cloth's whole loop, and
-// a substep runs some twenty loops. Results never depend on the split: every loop that uses these
-// writes each element from one iteration only, and the reductions are exact (counts, maxima) or
-// split the same way for any thread count.
+// without entering the scheduler, which has a price of its own: over 16k trivial elements a
+// tbb::parallel_for on one thread took 10.6 us where the plain loop took 7.0 (2-core machine), as
+// much as a 32 x 32 cloth's loop, and a substep runs some twenty loops. Results never depend on the
+// split: every loop that uses these writes each element from one iteration only, and the
+// reductions are exact (counts, maxima) or split the same way for any thread count.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
