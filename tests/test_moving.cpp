@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 
 using namespace drape;
@@ -99,6 +100,32 @@ TEST(RisingPlane, CarriesTheSheetWithoutSinkingIn) {
   // At 3 s the plane is at y = 0.6 and the sheet rests on it.
   EXPECT_NEAR(r.substeps.back().centre_y, 0.6f, 0.005f);
   EXPECT_GT(r.substeps.back().contacts, 1000u);
+}
+
+// The library's side of a checkpoint: a new stepper given the cloth's state and the old one's
+// carry() goes on exactly as the old one does (a rising plane, placed by the clock, under `stable`,
+// whose solve projects the previous search's contacts).
+TEST(RisingPlane, AResumedStepperGoesOnToTheSameBits) {
+  const io::Scene s = scene("rising_plane", {"cloth.resolution=16", "cloth.translation=[0,-0.27,0]", "method=stable"});
+  const ClothTopology topology = build_topology(s.cloth);
+  ClothState state = make_state(s.cloth, s.mass, s.pins);
+  release(state, s.initial_velocity, s.step);
+  Stepper first(topology, s.solids, s.step);
+  for (int frame = 0; frame < 10; ++frame) first.frame(state);  // the plane has caught the sheet
+  const auto& found = first.contacts().vertices.state;
+  ASSERT_GT(std::count(found.begin(), found.end(), SlotState::Found), 100);
+  ClothState copy = state;
+  Stepper resumed(topology, s.solids, s.step);
+  resumed.resume(copy, first.carry());
+  EXPECT_EQ(resumed.time(), first.time());
+  for (int frame = 0; frame < 5; ++frame) {
+    first.frame(state);
+    resumed.frame(copy);
+  }
+  for (std::size_t i = 0; i < state.size(); ++i) {
+    ASSERT_EQ(state.x[i], copy.x[i]) << "vertex " << i;
+    ASSERT_EQ(state.v[i], copy.v[i]) << "vertex " << i;
+  }
 }
 
 TEST(DraggedSolid, LiftsTheSheetAtTheDragsVelocityAndStopsWithIt) {
