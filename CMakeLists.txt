@@ -48,6 +48,10 @@ target_include_directories(drape_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(drape_core PUBLIC Eigen3::Eigen TBB::tbb PRIVATE $<BUILD_INTERFACE:drape_warnings>)
+# No errno from sqrt: GCC then drops the check of each result for a negative argument (a compare and
+# a branch on every root of the search and the projections, in the hot loops) and can vectorise
+# loops that take roots. IEEE results are the same; the core never reads errno.
+target_compile_options(drape_core PRIVATE -fno-math-errno)
 target_compile_features(drape_core PUBLIC cxx_std_20)
 
 # ---- drape::io: scenes (JSON), meshes, run directories. Depends on core, never the reverse.
