@@ -51,7 +51,10 @@ target_link_libraries(drape_core PUBLIC Eigen3::Eigen TBB::tbb PRIVATE $<BUILD_I
 # No errno from sqrt: GCC then drops the check of each result for a negative argument (a compare and
 # a branch on every root of the search and the projections, in the hot loops) and can vectorise
 # loops that take roots. IEEE results are the same; the core never reads errno.
-target_compile_options(drape_core PRIVATE -fno-math-errno)
+# No fused multiply-adds either (they exist only with -march flags that enable FMA): the search's
+# four-lane closed forms (src/core/lanes.hpp) give the scalar code's bits only while both round
+# each product.
+target_compile_options(drape_core PRIVATE -fno-math-errno -ffp-contract=off)
 target_compile_features(drape_core PUBLIC cxx_std_20)
 
 # ---- drape::io: scenes (JSON), meshes, run directories. Depends on core, never the reverse.

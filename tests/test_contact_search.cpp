@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <set>
 
 using namespace drape;
 
@@ -176,5 +177,83 @@ TEST(FindContacts, CullingKeepsEveryContact) {
     const SurfacePoint p = deepest_point_on_triangle(solids[0].shape, mesh.positions[t[0]], mesh.positions[t[1]],
                                                      mesh.positions[t[2]], ContactSettings{});
     EXPECT_EQ(set.faces.active(f) != nullptr, p.sdf.phi < 0.002f) << "face " << f;
+  }
+}
+
+// find_contacts takes the sphere's closed form four faces or edges at a time (src/core/lanes.hpp);
+// each must be the scalar closed form's result to the bit, in every case of the projection (the
+// centre nearest a corner, an edge or the interior, degenerate elements, a corner at the centre),
+// whatever the sphere's placement, and the thickness must cull exactly as before.
+TEST(FindContacts, SphereFourAtATimeGivesTheScalarBits) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  const Transform placements[] = {
+      {},
+      {Vec3(0.1f, -0.2f, 0.05f), axis_angle_degrees(Vec3(1, 2, 3), 37.0f), 1.7f},
+      {Vec3(-0.3f, 0.4f, 0.2f), axis_angle_degrees(Vec3(0, 1, 0), 90.0f), 0.3f}};
+  for (const Transform& placement : placements) {
+    std::vector<Solid> solids{{"ball", Shape{Sphere{0.25f}, placement}, 0.0f}};
+    const Vec3& centre = placement.translation;
+    // Loose triangles around the sphere's surface, of every size up to its radius, a few with
+    // repeated corners (a point and a segment) and with a corner at the centre.
+    ClothMesh mesh;
+    for (Index t = 0; t < 3000; ++t) {
+      const float radius = 0.25f * placement.scale;
+      const Vec3 on = centre + radius * Vec3(u(rng), u(rng), u(rng)).normalized();
+      const float size = radius * std::pow(10.0f, -2.0f * (u(rng) + 1.0f) / 2.0f);
+      Vec3 a = on + size * Vec3(u(rng), u(rng), u(rng)), b = on + size * Vec3(u(rng), u(rng), u(rng)),
+           c = on + size * Vec3(u(rng), u(rng), u(rng));
+      if (t % 97 == 0) b = a;
+      if (t % 89 == 0) b = c = a;
+      if (t % 83 == 0) a = centre;
+      mesh.positions.insert(mesh.positions.end(), {a, b, c});
+      mesh.triangles.push_back({3 * t, 3 * t + 1, 3 * t + 2});
+    }
+    const ClothTopology topo = build_topology(mesh);
+    for (const float thickness : {0.002f, 10.0f}) {  // 10 m: nothing culled, every element found
+      ContactSettings settings;
+      settings.thickness = thickness;
+      ContactSet set;
+      SearchStats stats;
+      find_contacts(topo, mesh.positions, solids, settings, set, stats);
+      std::set<std::array<bool, 3>> cases;  // which barycentric weights were non-zero
+      auto expect_same = [&](const ContactSlots& slots, std::size_t e, const SurfacePoint& p, const char* kind) {
+        const float depth = thickness - p.sdf.phi;
+        ASSERT_TRUE(std::isfinite(depth)) << kind << ' ' << e;
+        if (slots.state[e] == SlotState::Culled) {
+          EXPECT_LE(depth, 0.0f) << kind << ' ' << e << " culled in contact";
+          return;
+        }
+        ASSERT_EQ(slots.found(e), depth > 0.0f) << kind << ' ' << e;
+        if (!slots.found(e)) return;
+        const Contact& c = slots.contacts[e];
+        EXPECT_EQ(c.depth, depth) << kind << ' ' << e;
+        for (int k = 0; k < 3; ++k) {
+          EXPECT_EQ(c.weights[k], p.bary[k]) << kind << ' ' << e << " weight " << k;
+          EXPECT_EQ(c.normal[k], p.sdf.grad[k]) << kind << ' ' << e << " normal " << k;
+          EXPECT_EQ(c.point[k], p.point[k]) << kind << ' ' << e << " point " << k;
+        }
+        cases.insert({p.bary[0] != 0.0f, p.bary[1] != 0.0f, p.bary[2] != 0.0f});
+      };
+      for (std::size_t f = 0; f < topo.triangles.size(); ++f) {
+        const Triangle& t = topo.triangles[f];
+        expect_same(set.faces, f,
+                    deepest_point_on_triangle(solids[0].shape, mesh.positions[t[0]], mesh.positions[t[1]],
+                                              mesh.positions[t[2]], settings),
+                    "face");
+      }
+      for (std::size_t e = 0; e < topo.edges.size(); ++e) {
+        const Edge& ed = topo.edges[e];
+        expect_same(set.edges, e,
+                    deepest_point_on_segment(solids[0].shape, mesh.positions[ed[0]], mesh.positions[ed[1]], settings),
+                    "edge");
+      }
+      if (thickness > 1.0f) {
+        EXPECT_EQ(stats.culled, 0u);
+        EXPECT_EQ(cases.size(), 7u) << "every corner, edge and the interior were nearest the centre";
+      } else {
+        EXPECT_GT(stats.culled, 0u);
+      }
+    }
   }
 }

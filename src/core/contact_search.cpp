@@ -2,6 +2,8 @@
 
 #include <drape/parallel.hpp>
 
+#include "lanes.hpp"
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -27,7 +29,10 @@ namespace {
     return b;
   }
   const float vc = d1 * d4 - d3 * d2;
-  if (vc <= 0.0f && d1 >= 0.0f && d3 <= 0.0f) {
+  // Each edge case also asks for the edge's squared length (d1 - d3 = |ab|^2 and so on) to be
+  // positive: on a collapsed edge its case would divide 0 by 0, and the corners' and the other
+  // edges' cases below find the point.
+  if (vc <= 0.0f && d1 >= 0.0f && d3 <= 0.0f && d1 - d3 > 0.0f) {
     const float t = d1 / (d1 - d3);
     bary = Vec3(1 - t, t, 0);
     return a + t * ab;
@@ -39,18 +44,23 @@ namespace {
     return c;
   }
   const float vb = d5 * d2 - d1 * d6;
-  if (vb <= 0.0f && d2 >= 0.0f && d6 <= 0.0f) {
+  if (vb <= 0.0f && d2 >= 0.0f && d6 <= 0.0f && d2 - d6 > 0.0f) {
     const float t = d2 / (d2 - d6);
     bary = Vec3(1 - t, 0, t);
     return a + t * ac;
   }
   const float va = d3 * d6 - d5 * d4;
-  if (va <= 0.0f && (d4 - d3) >= 0.0f && (d5 - d6) >= 0.0f) {
+  if (va <= 0.0f && (d4 - d3) >= 0.0f && (d5 - d6) >= 0.0f && (d4 - d3) + (d5 - d6) > 0.0f) {
     const float t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
     bary = Vec3(0, 1 - t, t);
     return b + t * (c - b);
   }
-  const float denom = 1.0f / (va + vb + vc);
+  const float area = va + vb + vc;  // twice the area, squared: 0 only if the corners are collinear
+  if (!(area > 0.0f)) {  // a sliver the cases above missed by rounding: its first corner, not NaN
+    bary = Vec3(1, 0, 0);
+    return a;
+  }
+  const float denom = 1.0f / area;
   const float v = vb * denom, w = vc * denom;
   bary = Vec3(1 - v - w, v, w);
   return a + v * ab + w * ac;
@@ -247,6 +257,82 @@ template <class S, class E>
   }
 }
 
+/// The sphere's deepest points of four faces or edges at once: closed_form's projection of the
+/// centre and TypedShape::sample, written lane-wise in their order of operations (lanes.hpp), so
+/// each lane is closed_form's result to the bit (tested against it).
+struct SphereLanes {
+  const TypedShape<Sphere>& shape;
+  lanes::V3 centre = lanes::V3::splat(shape.transform.translation);
+
+  struct Deepest {
+    lanes::V3 point, bary;
+    lanes::F4 phi;
+    lanes::V3 grad;
+  };
+
+  /// project_on_triangle's seven cases, each computed, the first that holds kept.
+  Deepest deepest(const lanes::V3& a, const lanes::V3& b, const lanes::V3& c) const {
+    using namespace lanes;
+    const F4 zero = splat(0.0f), one = splat(1.0f);
+    const V3 ab = b - a, ac = c - a, ap = centre - a, bp = centre - b, cp = centre - c;
+    const F4 d1 = dot(ab, ap), d2 = dot(ac, ap), d3 = dot(ab, bp), d4 = dot(ac, bp), d5 = dot(ab, cp),
+             d6 = dot(ac, cp);
+    const F4 vc = d1 * d4 - d3 * d2, vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
+    const F4 area = va + vb + vc;
+    const F4 denom = one / area;
+    const F4 v = vb * denom, w = vc * denom;
+    const M4 sliver = ~(area > zero);
+    V3 point = select(sliver, a, (a + v * ab) + w * ac);
+    V3 bary = select(sliver, V3{one, zero, zero}, V3{(one - v) - w, v, w});
+    auto keep = [&](M4 where, const V3& p, const V3& weights) {
+      point = select(where, p, point);
+      bary = select(where, weights, bary);
+    };
+    const F4 t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    keep((va <= zero) & ((d4 - d3) >= zero) & ((d5 - d6) >= zero) & ((d4 - d3) + (d5 - d6) > zero), b + t_bc * (c - b),
+         {zero, one - t_bc, t_bc});
+    const F4 t_ac = d2 / (d2 - d6);
+    keep((vb <= zero) & (d2 >= zero) & (d6 <= zero) & (d2 - d6 > zero), a + t_ac * ac, {one - t_ac, zero, t_ac});
+    keep((d6 >= zero) & (d5 <= d6), c, {zero, zero, one});
+    const F4 t_ab = d1 / (d1 - d3);
+    keep((vc <= zero) & (d1 >= zero) & (d3 <= zero) & (d1 - d3 > zero), a + t_ab * ab, {one - t_ab, t_ab, zero});
+    keep((d3 >= zero) & (d4 <= d3), b, {zero, one, zero});
+    keep((d1 <= zero) & (d2 <= zero), a, {one, zero, zero});
+    return sampled(point, bary);
+  }
+
+  /// project_on_segment: t = clamp((q - a).(b - a) / |b - a|^2, 0, 1), 0 on a point.
+  Deepest deepest(const lanes::V3& a, const lanes::V3& b) const {
+    using namespace lanes;
+    const F4 zero = splat(0.0f), one = splat(1.0f);
+    const V3 ab = b - a;
+    const F4 len2 = dot(ab, ab);
+    const F4 t0 = dot(centre - a, ab) / len2;
+    const F4 t = select(len2 > zero, select(t0 < zero, zero, select(one < t0, one, t0)), zero);
+    return sampled(a + t * ab, {one - t, t, zero});
+  }
+
+  /// TypedShape<Sphere>::sample at four points.
+  Deepest sampled(const lanes::V3& point, const lanes::V3& bary) const {
+    using namespace lanes;
+    const V3 d = point - centre;
+    const F4 inverse_scale = splat(shape.inverse_scale);
+    auto along = [&](const Vec3& axis) {
+      return inverse_scale * ((splat(axis.x()) * d.x + splat(axis.y()) * d.y) + splat(axis.z()) * d.z);
+    };
+    const V3 local{along(shape.axes[0]), along(shape.axes[1]), along(shape.axes[2])};
+    const F4 n = lanes::sqrt(dot(local, local));
+    const F4 phi = (n - splat(shape.geometry.radius)) * splat(shape.transform.scale);
+    const M4 has_direction = n > splat(0.0f);
+    const V3 direction = select(has_direction, (splat(1.0f) / n) * local, V3::splat(Vec3::UnitY()));
+    auto component = [&](int k) {
+      return (direction.x * splat(shape.axes[0][k]) + direction.y * splat(shape.axes[1][k])) +
+             direction.z * splat(shape.axes[2][k]);
+    };
+    return {point, bary, phi, {component(0), component(1), component(2)}};
+  }
+};
+
 /// The field at each corner of `element`, sampled.
 template <class S, class E>
 auto sampled_corners(const S& shape, const E& element) {
@@ -301,6 +387,58 @@ void parallel_elements(std::size_t count, F&& per_element, AtomicStats& totals) 
     totals.searched += range.size() - culled;
     totals.in_contact += in_contact;
     totals.iterations += iterations;
+  });
+}
+
+/// The sphere's closed form over faces or edges (K corners): each element culled as
+/// search_element culls it, then the deepest points of those left four at a time (SphereLanes).
+/// beyond(element) is the culling test, touch(element) marks a found element's corners.
+template <std::size_t K, class Beyond, class Touch>
+void search_on_sphere(const SphereLanes& sphere, std::span<const std::array<Index, K>> elements,
+                      std::span<const Vec3> x, float thickness, Beyond&& beyond, Touch&& touch, SlotState* state,
+                      Contact* contacts, AtomicStats& totals) {
+  parallel_chunks(0, elements.size(), 512, [&](const ChunkRange& range) {
+    std::size_t culled = 0, in_contact = 0;
+    std::array<Index, 256> left;  // the elements culling leaves, a block of the chunk at a time
+    for (std::size_t begin = range.begin(); begin < range.end(); begin += left.size()) {
+      const std::size_t end = std::min(range.end(), begin + left.size());
+      std::size_t n = 0;
+      for (std::size_t e = begin; e != end; ++e) {  // no branch: the culled ones are overwritten
+        const bool is_culled = beyond(elements[e]);
+        state[e] = SlotState::Culled;
+        left[n] = static_cast<Index>(e);
+        n += !is_culled;
+        culled += is_culled;
+      }
+      for (std::size_t first = 0; first < n; first += 4) {
+        Index element[4];  // a short last group repeats its last element in the spare lanes
+        for (std::size_t j = 0; j < 4; ++j) element[j] = left[std::min(first + j, n - 1)];
+        std::array<lanes::V3, K> corners;
+        for (std::size_t k = 0; k < K; ++k) {
+          const Index corner[4] = {elements[element[0]][k], elements[element[1]][k], elements[element[2]][k],
+                                   elements[element[3]][k]};
+          corners[k] = lanes::V3::gather(x.data(), corner);
+        }
+        SphereLanes::Deepest deepest;
+        if constexpr (K == 3) deepest = sphere.deepest(corners[0], corners[1], corners[2]);
+        else deepest = sphere.deepest(corners[0], corners[1]);
+        for (std::size_t j = 0; j < std::min<std::size_t>(4, n - first); ++j) {
+          const int lane = static_cast<int>(j);
+          const float depth = thickness - deepest.phi[lane];
+          if (depth <= 0.0f) {
+            state[element[j]] = SlotState::Searched;
+            continue;
+          }
+          state[element[j]] = SlotState::Found;
+          contacts[element[j]] = {deepest.bary.lane(lane), deepest.grad.lane(lane), depth, deepest.point.lane(lane)};
+          touch(elements[element[j]]);
+          ++in_contact;
+        }
+      }
+    }
+    totals.culled += culled;
+    totals.searched += range.size() - culled;
+    totals.in_contact += in_contact;
   });
 }
 
@@ -387,6 +525,25 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
       };
       SlotState* face_state = out.faces.state.data() + s * nf;
       Contact* faces = out.faces.contacts.data() + s * nf;
+      SlotState* edge_state = out.edges.state.data() + s * ne;
+      Contact* edges = out.edges.contacts.data() + s * ne;
+      if constexpr (std::is_same_v<S, TypedShape<Sphere>>) {
+        if (settings.closed_form) {
+          const SphereLanes sphere{shape};
+          search_on_sphere(
+              sphere, std::span(topology.triangles).first(nf), x, settings.thickness,
+              [&](const Triangle& t) {
+                return TriangleElement{x[t[0]], x[t[1]], x[t[2]]}.beyond(settings.thickness, phi[t[0]], phi[t[1]],
+                                                                         phi[t[2]]);
+              },
+              [&](const Triangle& t) { touch(t[0], t[1], t[2]); }, face_state, faces, totals);
+          search_on_sphere(
+              sphere, std::span(topology.edges).first(ne), x, settings.thickness,
+              [&](const Edge& e) { return SegmentElement{x[e[0]], x[e[1]]}.beyond(settings.thickness, phi[e[0]], phi[e[1]]); },
+              [&](const Edge& e) { touch(e[0], e[1]); }, edge_state, edges, totals);
+          return;
+        }
+      }
       parallel_elements(nf, [&](std::size_t f) {
         const Triangle& t = topology.triangles[f];
         const TriangleElement element{x[t[0]], x[t[1]], x[t[2]]};
@@ -397,8 +554,6 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
         if (r.state == SlotState::Found) touch(t[0], t[1], t[2]);
         return r;
       }, totals);
-      SlotState* edge_state = out.edges.state.data() + s * ne;
-      Contact* edges = out.edges.contacts.data() + s * ne;
       parallel_elements(ne, [&](std::size_t e) {
         const Edge& ed = topology.edges[e];
         const SegmentElement element{x[ed[0]], x[ed[1]]};

@@ -1,0 +1,55 @@
+#pragma once
+// Four floats in one register (the GCC/Clang vector extension: SSE on x86-64, NEON on arm64), for
+// the contact search's closed forms on four elements at a time. Each operation is the IEEE one of
+// the scalar code, lane by lane, and the core is built without contraction into fused
+// multiply-adds (CMakeLists.txt), so a lane's result is the scalar code's to the bit wherever the
+// operations are written in its order. Eigen sums a 3-vector's dot product as x + (y + z): dot()
+// does the same. A branch becomes a select: every case is computed, the one the branch would
+// take is kept.
+#include <drape/math.hpp>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
+
+namespace drape::lanes {
+
+using F4 = float __attribute__((vector_size(16)));
+using M4 = std::int32_t __attribute__((vector_size(16)));  ///< a comparison: all bits set in a lane where true
+
+inline F4 splat(float v) { return F4{v, v, v, v}; }
+inline F4 select(M4 where, F4 yes, F4 no) {
+  return std::bit_cast<F4>((where & std::bit_cast<M4>(yes)) | (~where & std::bit_cast<M4>(no)));
+}
+inline F4 sqrt(F4 v) {
+#if defined(__SSE__)
+  return std::bit_cast<F4>(_mm_sqrt_ps(std::bit_cast<__m128>(v)));
+#else
+  return F4{std::sqrt(v[0]), std::sqrt(v[1]), std::sqrt(v[2]), std::sqrt(v[3])};
+#endif
+}
+
+/// Four 3-vectors, one per lane.
+struct V3 {
+  F4 x, y, z;
+  static V3 splat(const Vec3& v) { return {lanes::splat(v.x()), lanes::splat(v.y()), lanes::splat(v.z())}; }
+  /// The points p[i[0]] .. p[i[3]].
+  static V3 gather(const Vec3* p, const Index (&i)[4]) {
+    return {F4{p[i[0]].x(), p[i[1]].x(), p[i[2]].x(), p[i[3]].x()},
+            F4{p[i[0]].y(), p[i[1]].y(), p[i[2]].y(), p[i[3]].y()},
+            F4{p[i[0]].z(), p[i[1]].z(), p[i[2]].z(), p[i[3]].z()}};
+  }
+  Vec3 lane(int k) const { return {x[k], y[k], z[k]}; }
+};
+inline V3 operator+(const V3& a, const V3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+inline V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline V3 operator*(F4 s, const V3& v) { return {s * v.x, s * v.y, s * v.z}; }
+inline F4 dot(const V3& a, const V3& b) { return a.x * b.x + (a.y * b.y + a.z * b.z); }
+inline V3 select(M4 where, const V3& yes, const V3& no) {
+  return {select(where, yes.x, no.x), select(where, yes.y, no.y), select(where, yes.z, no.z)};
+}
+
+}  // namespace drape::lanes
