@@ -180,10 +180,11 @@ TEST(FindContacts, CullingKeepsEveryContact) {
   }
 }
 
-// find_contacts takes the sphere's closed form four faces or edges at a time (src/core/lanes.hpp);
-// each must be the scalar closed form's result to the bit, in every case of the projection (the
-// centre nearest a corner, an edge or the interior, degenerate elements, a corner at the centre),
-// whatever the sphere's placement, and the thickness must cull exactly as before.
+// find_contacts takes the sphere's closed form four faces or edges at a time, and samples the
+// vertices four at a time (src/core/lanes.hpp): each must be the scalar code's result to the bit,
+// in every case of the projection (the centre nearest a corner, an edge or the interior,
+// degenerate elements, a corner at the centre), whatever the sphere's placement, and the
+// thickness must cull exactly as before.
 TEST(FindContacts, SphereFourAtATimeGivesTheScalarBits) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
@@ -247,6 +248,13 @@ TEST(FindContacts, SphereFourAtATimeGivesTheScalarBits) {
         expect_same(set.edges, e,
                     deepest_point_on_segment(solids[0].shape, mesh.positions[ed[0]], mesh.positions[ed[1]], settings),
                     "edge");
+      }
+      for (std::size_t i = 0; i < mesh.positions.size(); ++i) {  // the vertices' samples, also four at a time
+        const SdfSample sdf = solids[0].shape.sample(mesh.positions[i]);
+        EXPECT_EQ(set.vertex_phi[i], sdf.phi) << "vertex " << i;
+        ASSERT_EQ(set.vertices.found(i), thickness - sdf.phi > 0.0f) << "vertex " << i;
+        if (!set.vertices.found(i)) continue;
+        for (int k = 0; k < 3; ++k) EXPECT_EQ(set.vertices.contacts[i].normal[k], sdf.grad[k]) << "vertex " << i;
       }
       if (thickness > 1.0f) {
         EXPECT_EQ(stats.culled, 0u);

@@ -264,10 +264,13 @@ struct SphereLanes {
   const TypedShape<Sphere>& shape;
   lanes::V3 centre = lanes::V3::splat(shape.transform.translation);
 
-  struct Deepest {
-    lanes::V3 point, bary;
+  struct Field {
     lanes::F4 phi;
     lanes::V3 grad;
+  };
+  struct Deepest {
+    lanes::V3 point, bary;
+    Field field;
   };
 
   /// project_on_triangle's seven cases, each computed, the first that holds kept.
@@ -298,7 +301,7 @@ struct SphereLanes {
     keep((vc <= zero) & (d1 >= zero) & (d3 <= zero) & (d1 - d3 > zero), a + t_ab * ab, {one - t_ab, t_ab, zero});
     keep((d3 >= zero) & (d4 <= d3), b, {zero, one, zero});
     keep((d1 <= zero) & (d2 <= zero), a, {one, zero, zero});
-    return sampled(point, bary);
+    return {point, bary, sample(point)};
   }
 
   /// project_on_segment: t = clamp((q - a).(b - a) / |b - a|^2, 0, 1), 0 on a point.
@@ -309,11 +312,12 @@ struct SphereLanes {
     const F4 len2 = dot(ab, ab);
     const F4 t0 = dot(centre - a, ab) / len2;
     const F4 t = select(len2 > zero, select(t0 < zero, zero, select(one < t0, one, t0)), zero);
-    return sampled(a + t * ab, {one - t, t, zero});
+    const V3 point = a + t * ab;
+    return {point, {one - t, t, zero}, sample(point)};
   }
 
   /// TypedShape<Sphere>::sample at four points.
-  Deepest sampled(const lanes::V3& point, const lanes::V3& bary) const {
+  Field sample(const lanes::V3& point) const {
     using namespace lanes;
     const V3 d = point - centre;
     const F4 inverse_scale = splat(shape.inverse_scale);
@@ -329,7 +333,7 @@ struct SphereLanes {
       return (direction.x * splat(shape.axes[0][k]) + direction.y * splat(shape.axes[1][k])) +
              direction.z * splat(shape.axes[2][k]);
     };
-    return {point, bary, phi, {component(0), component(1), component(2)}};
+    return {phi, {component(0), component(1), component(2)}};
   }
 };
 
@@ -390,6 +394,31 @@ void parallel_elements(std::size_t count, F&& per_element, AtomicStats& totals) 
   });
 }
 
+/// phi and grad phi at every vertex: four at a time on a sphere (bit for bit shape.sample).
+template <class S>
+void sample_vertices(const S& shape, std::span<const Vec3> x, std::span<float> phi, std::span<Vec3> grad) {
+  parallel_chunks(0, x.size(), 512, [&](const ChunkRange& range) {
+    std::size_t i = range.begin();
+    if constexpr (std::is_same_v<S, TypedShape<Sphere>>) {
+      const SphereLanes sphere{shape};
+      for (; i + 4 <= range.end(); i += 4) {
+        const Index at[4] = {static_cast<Index>(i), static_cast<Index>(i + 1), static_cast<Index>(i + 2),
+                             static_cast<Index>(i + 3)};
+        const SphereLanes::Field field = sphere.sample(lanes::V3::gather(x.data(), at));
+        for (int k = 0; k < 4; ++k) {
+          phi[i + static_cast<std::size_t>(k)] = field.phi[k];
+          grad[i + static_cast<std::size_t>(k)] = field.grad.lane(k);
+        }
+      }
+    }
+    for (; i < range.end(); ++i) {
+      const SdfSample sdf = shape.sample(x[i]);
+      phi[i] = sdf.phi;
+      grad[i] = sdf.grad;
+    }
+  });
+}
+
 /// The sphere's closed form over faces or edges (K corners): each element culled as
 /// search_element culls it, then the deepest points of those left four at a time (SphereLanes).
 /// beyond(element) is the culling test, touch(element) marks a found element's corners.
@@ -424,13 +453,14 @@ void search_on_sphere(const SphereLanes& sphere, std::span<const std::array<Inde
         else deepest = sphere.deepest(corners[0], corners[1]);
         for (std::size_t j = 0; j < std::min<std::size_t>(4, n - first); ++j) {
           const int lane = static_cast<int>(j);
-          const float depth = thickness - deepest.phi[lane];
+          const float depth = thickness - deepest.field.phi[lane];
           if (depth <= 0.0f) {
             state[element[j]] = SlotState::Searched;
             continue;
           }
           state[element[j]] = SlotState::Found;
-          contacts[element[j]] = {deepest.bary.lane(lane), deepest.grad.lane(lane), depth, deepest.point.lane(lane)};
+          contacts[element[j]] = {deepest.bary.lane(lane), deepest.field.grad.lane(lane), depth,
+                                  deepest.point.lane(lane)};
           touch(elements[element[j]]);
           ++in_contact;
         }
@@ -495,27 +525,14 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
       using S = std::decay_t<decltype(shape)>;
       // Every vertex is sampled once: its own contact, the bound that culls the elements around it,
       // and the corners' field where the elements are searched by descent.
-      const bool descends = !has_closed_form<S> || !settings.closed_form;
+      sample_vertices(shape, x, phi, grad);
       SlotState* vertex_state = out.vertices.state.data() + s * nv;
       Contact* vertices = out.vertices.contacts.data() + s * nv;
-      if (nv == 0) {  // no vertex contacts: the samples only cull (and start the descents)
-        parallel_each(0, topology.vertex_count, 512, [&](std::size_t i) {
-          if (!descends) {
-            phi[i] = shape.phi(x[i]);
-            return;
-          }
-          const SdfSample sdf = shape.sample(x[i]);
-          phi[i] = sdf.phi;
-          grad[i] = sdf.grad;
-        });
-      } else parallel_elements(nv, [&](std::size_t i) -> ElementResult {
-        const SdfSample sdf = shape.sample(x[i]);
-        phi[i] = sdf.phi;
-        if (descends) grad[i] = sdf.grad;
-        const float depth = settings.thickness - sdf.phi;
+      parallel_elements(nv, [&](std::size_t i) -> ElementResult {
+        const float depth = settings.thickness - phi[i];
         const bool found = depth > -settings.vertex_margin;
         vertex_state[i] = found ? SlotState::Found : SlotState::Searched;
-        if (found) vertices[i] = {Vec3::UnitX(), sdf.grad, depth, x[i]};
+        if (found) vertices[i] = {Vec3::UnitX(), grad[i], depth, x[i]};
         if (depth > 0.0f) touch(i);
         return {vertex_state[i], depth > 0.0f};
       }, totals);
