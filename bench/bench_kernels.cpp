@@ -1,5 +1,6 @@
 // Micro-benchmarks of the hot kernels: SDF and level-set samples, the deepest point of one triangle per solid
-// type, one constraint pass, one whole substep. Run: build/release/bench/drape_bench
+// type, one constraint pass, one whole substep, one contact search and one gather of corrections.
+// Run: build/release/bench/drape_bench
 #include <drape/level_set.hpp>
 #include <drape/stepper.hpp>
 
@@ -166,6 +167,49 @@ void BM_Substep(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.state.size()));
 }
 BENCHMARK(BM_Substep)->Arg(32)->Arg(64)->Arg(128)->Unit(benchmark::kMicrosecond);
+
+/// The sheet of SheetOnSphere after 300 substeps (0.6 s): landed and draped, with the contact set
+/// a collision step meets in the scene's window.
+struct LandedSheet : SheetOnSphere {
+  explicit LandedSheet(int n) : SheetOnSphere(n) {
+    Stepper stepper(topology, solids, settings);
+    for (int k = 0; k < 300; ++k) stepper.substep(state);
+  }
+};
+
+// One collision step's contact search over faces, edges and vertices of the landed sheet: against
+// the sphere (its closed form, four elements at a time) and against the same sphere as a level set
+// (the projected descent). Time per search; the counters are one search's element counts.
+void BM_FindContacts(benchmark::State& state) {
+  const LandedSheet s(static_cast<int>(state.range(0)));
+  const bool level_set = state.range(1) != 0;
+  state.SetLabel(level_set ? "level set (descent)" : "sphere (closed form)");
+  const std::vector<Solid> solids =
+      level_set ? std::vector<Solid>{{"ball", Shape{sphere_level_set(), {}}, 0.5f}} : s.solids;
+  ContactSet set;
+  SearchStats stats;
+  for (auto _ : state) find_contacts(s.topology, s.state.x, solids, s.settings.contact, set, stats);
+  state.counters["culled"] = static_cast<double>(stats.culled);
+  state.counters["searched"] = static_cast<double>(stats.searched);
+  state.counters["in_contact"] = static_cast<double>(stats.in_contact);
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(stats.elements));
+}
+BENCHMARK(BM_FindContacts)->Args({32, 0})->Args({128, 0})->Args({32, 1})->Args({64, 1})->Unit(benchmark::kMicrosecond);
+
+// The response step's larger part on that contact set: every vertex's one averaged correction.
+void BM_GatherCorrections(benchmark::State& state) {
+  const LandedSheet s(static_cast<int>(state.range(0)));
+  ContactSet set;
+  SearchStats stats;
+  find_contacts(s.topology, s.state.x, s.solids, s.settings.contact, set, stats);
+  std::vector<VertexCorrection> corrections(s.state.size());
+  for (auto _ : state) gather_corrections(s.topology, s.state.inv_mass, set, s.solids, corrections);
+  std::size_t contributions = 0;
+  for (const VertexCorrection& c : corrections) contributions += static_cast<std::size_t>(c.contributions);
+  state.counters["contributions"] = static_cast<double>(contributions);
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(contributions));
+}
+BENCHMARK(BM_GatherCorrections)->Arg(32)->Arg(128)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
