@@ -149,7 +149,9 @@ TEST(Pins, PinnedVerticesStayPut) {
 }
 
 TEST(Determinism, SameResultForAnyThreadCount) {
-  io::Scene s = scene("sphere", {"duration=0.4"});
+  // Big enough that two threads share the substep (a smaller cloth runs it on one whatever the limit).
+  static_assert(64 * 64 >= Stepper::kParallelVertices);
+  io::Scene s = scene("sphere", {"duration=0.4", "cloth.resolution=64"});
   io::RunOptions one, two;
   one.threads = 1;
   two.threads = 2;

@@ -366,8 +366,10 @@ TEST_F(Robustness, SigtermToo) {
 // ---- determinism ----
 
 TEST_F(Robustness, OneAndTwoThreadsWriteTheSameBits) {
+  // Big enough that two threads share the substep (a smaller cloth runs it on one whatever the limit).
+  static_assert(64 * 64 >= drape::Stepper::kParallelVertices);
   for (const char* threads : {"1", "2"}) {
-    const Result r = run_drape("run " + kSphere + " -q --frames 60 --set cloth.resolution=24 -j " + threads + " --out " +
+    const Result r = run_drape("run " + kSphere + " -q --frames 60 --set cloth.resolution=64 -j " + threads + " --out " +
                            (dir_ / threads).string());
     ASSERT_EQ(r.code, 0) << r.output;
   }

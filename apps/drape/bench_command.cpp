@@ -244,7 +244,10 @@ void add_bench_command(CLI::App& app, int& exit_code) {
       "Peak RSS is the resident memory of the whole drape process at its peak during a configuration's runs (the\n"
       "kernel's peak is reset before each run), 'run +MiB' how far a run raised it: the simulation's own\n"
       "footprint. The response overhead times apply_response alone, baseline and proposed on one contact set.\n"
-      "The strain guard is off (the stretch is the max_strain column); --set guards.max_strain=X turns it on.");
+      "The strain guard is off (the stretch is the max_strain column); --set guards.max_strain=X turns it on.\n"
+      "A cloth of fewer than " + std::to_string(Stepper::kParallelVertices) +
+      " vertices runs its substeps on one thread whatever the thread count (faster there):\n"
+      "its rows for more threads time that, and the metrics' loops on every thread allowed.");
   cmd->add_option("--scenes", args->options.scenes, "Scene names (in " + bench::scenes_dir().string() + ") or files")
       ->delimiter(',')
       ->capture_default_str();

@@ -8,6 +8,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/task_arena.h>
 
 #include <cstddef>
 
@@ -53,5 +54,20 @@ T parallel_deterministic_fold(std::size_t begin, std::size_t end, std::size_t gr
   if (!all.is_divisible()) return all.empty() ? identity : body(all, identity);
   return tbb::parallel_deterministic_reduce(all, identity, body, join);
 }
+
+/// Runs work with the calling thread as its only worker: the loops inside run as under a
+/// one-thread limit and wake no other thread. The arena is set up on construction, since its
+/// first use takes about 2 ms: make one per long-lived object (a Stepper), not per call.
+class CallingThreadOnly {
+ public:
+  CallingThreadOnly() { arena_.initialize(); }
+  template <class F>
+  void run(F&& f) {
+    arena_.execute(f);
+  }
+
+ private:
+  tbb::task_arena arena_{1, 1};
+};
 
 }  // namespace drape

@@ -27,6 +27,7 @@
 #include <drape/contact_search.hpp>
 #include <drape/damping.hpp>
 #include <drape/hierarchy.hpp>
+#include <drape/parallel.hpp>
 
 #include <vector>
 
@@ -89,8 +90,14 @@ class Stepper {
  public:
   Stepper(const ClothTopology& topology, std::vector<Solid> solids, StepSettings settings);
 
+  /// One substep. A cloth of fewer than kParallelVertices vertices runs it on the calling thread
+  /// alone, whatever the thread limit: the results are the same on any number of threads, and
+  /// there waking and joining the other threads at each of the substep's loops costs more than
+  /// they take over. drape bench, sphere, 2 cores, ms per frame alone / on both: N = 32 0.46 / 0.78,
+  /// N = 48 (2304 vertices) 1.22 / 1.36, N = 64 (4096) 2.28 / 2.09, N = 128 10.1 / 7.1.
   void substep(ClothState& state);
   void frame(ClothState& state);  ///< `substeps` substeps
+  static constexpr std::size_t kParallelVertices = 3072;
 
   /// What the next substep takes from the last one, besides `state` (for checkpoints).
   StepperCarry carry() const { return {time_, vertex_margin_}; }
@@ -146,6 +153,8 @@ class Stepper {
   float speculative_margin(const ClothState& state) const;
   float vertex_margin_ = 0.0f;  ///< of the last search
   void search_contacts(const ClothState& state);  ///< step 4's search, with vertex_margin_
+  void advance(ClothState& state);  ///< the substep, on whatever threads the caller allows
+  CallingThreadOnly alone_;         ///< where a small cloth's substeps run
   SubstepStats stats_;
 };
 

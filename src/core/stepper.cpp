@@ -91,6 +91,11 @@ void Stepper::update_hierarchy() {
 }
 
 void Stepper::substep(ClothState& s) {
+  if (s.size() < kParallelVertices) alone_.run([&] { advance(s); });
+  else advance(s);
+}
+
+void Stepper::advance(ClothState& s) {
   const float h = settings_.substep_dt();
   const Vec3 g = settings_.gravity;
   // Moving solids are placed where they are at the end of the substep: the stable response's
