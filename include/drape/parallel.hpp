@@ -56,11 +56,11 @@ T parallel_deterministic_fold(std::size_t begin, std::size_t end, std::size_t gr
 }
 
 /// Runs work with the calling thread as its only worker: the loops inside run as under a
-/// one-thread limit and wake no other thread. The arena is set up on construction, since its
-/// first use takes about 2 ms: make one per long-lived object (a Stepper), not per call.
+/// one-thread limit and wake no other thread. Setting the arena up takes about 2 ms, on the first
+/// run or ahead of it with prepare(): keep one per long-lived object (a Stepper), not per call.
 class CallingThreadOnly {
  public:
-  CallingThreadOnly() { arena_.initialize(); }
+  void prepare() { arena_.initialize(); }
   template <class F>
   void run(F&& f) {
     arena_.execute(f);

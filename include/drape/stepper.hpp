@@ -155,6 +155,7 @@ class Stepper {
   void search_contacts(const ClothState& state);  ///< step 4's search, with vertex_margin_
   void advance(ClothState& state);  ///< the substep, on whatever threads the caller allows
   CallingThreadOnly alone_;         ///< where a small cloth's substeps run
+  bool runs_alone() const { return topology_.vertex_count < kParallelVertices; }
   SubstepStats stats_;
 };
 

@@ -271,6 +271,7 @@ struct SphereLanes {
   struct Deepest {
     lanes::V3 point, bary;
     Field field;
+    SurfacePoint lane(int k) const { return {point.lane(k), bary.lane(k), {field.phi[k], field.grad.lane(k)}, 0}; }
   };
 
   /// project_on_triangle's seven cases, each computed, the first that holds kept.
@@ -359,17 +360,22 @@ struct ElementResult {
   int iterations = 0;
 };
 
+/// An element whose deepest point is p: in contact where phi(p) < thickness, its contact then
+/// written to `out`.
+ElementResult settle(const SurfacePoint& p, float thickness, Contact& out) {
+  const float depth = thickness - p.sdf.phi;
+  if (depth <= 0.0f) return {SlotState::Searched, false, p.iterations};
+  out = {p.bary, p.sdf.grad, depth, p.point};
+  return {SlotState::Found, true, p.iterations};
+}
+
 /// Searches one element (unless `culled`: its bounding spheres are beyond the contact band); when
 /// it is found, its contact is written to `out`.
 template <class S, class E, class CornerSample>
 ElementResult search_element(const S& shape, const E& element, bool culled, const ContactSettings& settings,
                              CornerSample&& corner_sample, Contact& out) {
   if (culled) return {SlotState::Culled};
-  const SurfacePoint p = deepest(shape, element, settings, corner_sample);
-  const float depth = settings.thickness - p.sdf.phi;
-  if (depth <= 0.0f) return {SlotState::Searched, false, p.iterations};
-  out = {p.bary, p.sdf.grad, depth, p.point};
-  return {SlotState::Found, depth > 0.0f, p.iterations};
+  return settle(deepest(shape, element, settings, corner_sample), settings.thickness, out);
 }
 
 struct AtomicStats {
@@ -452,17 +458,10 @@ void search_on_sphere(const SphereLanes& sphere, std::span<const std::array<Inde
         if constexpr (K == 3) deepest = sphere.deepest(corners[0], corners[1], corners[2]);
         else deepest = sphere.deepest(corners[0], corners[1]);
         for (std::size_t j = 0; j < std::min<std::size_t>(4, n - first); ++j) {
-          const int lane = static_cast<int>(j);
-          const float depth = thickness - deepest.field.phi[lane];
-          if (depth <= 0.0f) {
-            state[element[j]] = SlotState::Searched;
-            continue;
-          }
-          state[element[j]] = SlotState::Found;
-          contacts[element[j]] = {deepest.bary.lane(lane), deepest.field.grad.lane(lane), depth,
-                                  deepest.point.lane(lane)};
-          touch(elements[element[j]]);
-          ++in_contact;
+          const ElementResult r = settle(deepest.lane(static_cast<int>(j)), thickness, contacts[element[j]]);
+          state[element[j]] = r.state;
+          if (r.state == SlotState::Found) touch(elements[element[j]]);
+          in_contact += r.in_contact;
         }
       }
     }
@@ -544,40 +543,36 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
       Contact* faces = out.faces.contacts.data() + s * nf;
       SlotState* edge_state = out.edges.state.data() + s * ne;
       Contact* edges = out.edges.contacts.data() + s * ne;
+      auto face_of = [&](const Triangle& t) { return TriangleElement{x[t[0]], x[t[1]], x[t[2]]}; };
+      auto edge_of = [&](const Edge& e) { return SegmentElement{x[e[0]], x[e[1]]}; };
+      auto face_beyond = [&](const Triangle& t) {
+        return face_of(t).beyond(settings.thickness, phi[t[0]], phi[t[1]], phi[t[2]]);
+      };
+      auto edge_beyond = [&](const Edge& e) { return edge_of(e).beyond(settings.thickness, phi[e[0]], phi[e[1]]); };
+      auto touch_face = [&](const Triangle& t) { touch(t[0], t[1], t[2]); };
+      auto touch_edge = [&](const Edge& e) { touch(e[0], e[1]); };
       if constexpr (std::is_same_v<S, TypedShape<Sphere>>) {
         if (settings.closed_form) {
           const SphereLanes sphere{shape};
-          search_on_sphere(
-              sphere, std::span(topology.triangles).first(nf), x, settings.thickness,
-              [&](const Triangle& t) {
-                return TriangleElement{x[t[0]], x[t[1]], x[t[2]]}.beyond(settings.thickness, phi[t[0]], phi[t[1]],
-                                                                         phi[t[2]]);
-              },
-              [&](const Triangle& t) { touch(t[0], t[1], t[2]); }, face_state, faces, totals);
-          search_on_sphere(
-              sphere, std::span(topology.edges).first(ne), x, settings.thickness,
-              [&](const Edge& e) { return SegmentElement{x[e[0]], x[e[1]]}.beyond(settings.thickness, phi[e[0]], phi[e[1]]); },
-              [&](const Edge& e) { touch(e[0], e[1]); }, edge_state, edges, totals);
+          search_on_sphere(sphere, std::span(topology.triangles).first(nf), x, settings.thickness, face_beyond,
+                           touch_face, face_state, faces, totals);
+          search_on_sphere(sphere, std::span(topology.edges).first(ne), x, settings.thickness, edge_beyond,
+                           touch_edge, edge_state, edges, totals);
           return;
         }
       }
       parallel_elements(nf, [&](std::size_t f) {
         const Triangle& t = topology.triangles[f];
-        const TriangleElement element{x[t[0]], x[t[1]], x[t[2]]};
-        const ElementResult r =
-            search_element(shape, element, element.beyond(settings.thickness, phi[t[0]], phi[t[1]], phi[t[2]]),
-                           settings, corner_of(t), faces[f]);
+        const ElementResult r = search_element(shape, face_of(t), face_beyond(t), settings, corner_of(t), faces[f]);
         face_state[f] = r.state;
-        if (r.state == SlotState::Found) touch(t[0], t[1], t[2]);
+        if (r.state == SlotState::Found) touch_face(t);
         return r;
       }, totals);
       parallel_elements(ne, [&](std::size_t e) {
         const Edge& ed = topology.edges[e];
-        const SegmentElement element{x[ed[0]], x[ed[1]]};
-        const ElementResult r = search_element(
-            shape, element, element.beyond(settings.thickness, phi[ed[0]], phi[ed[1]]), settings, corner_of(ed), edges[e]);
+        const ElementResult r = search_element(shape, edge_of(ed), edge_beyond(ed), settings, corner_of(ed), edges[e]);
         edge_state[e] = r.state;
-        if (r.state == SlotState::Found) touch(ed[0], ed[1]);
+        if (r.state == SlotState::Found) touch_edge(ed);
         return r;
       }, totals);
     });

@@ -38,6 +38,7 @@ Stepper::Stepper(const ClothTopology& topology, std::vector<Solid> solids, StepS
     place_at(solid, solid.shape.transform, 0.0);
   }
   drags_.resize(solids_.size());
+  if (runs_alone()) alone_.prepare();  // here, not in the first substep's time
 }
 
 void Stepper::drag_solid(std::size_t solid, const Vec3& offset) {
@@ -91,7 +92,7 @@ void Stepper::update_hierarchy() {
 }
 
 void Stepper::substep(ClothState& s) {
-  if (s.size() < kParallelVertices) alone_.run([&] { advance(s); });
+  if (runs_alone()) alone_.run([&] { advance(s); });
   else advance(s);
 }
 
