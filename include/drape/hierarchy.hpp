@@ -10,7 +10,7 @@
 // of their fine shares, and its constraints only resist stretching:
 //   - sides: |x_i - x_j| <= rest along the coarse rows and columns;
 //   - shear: across both diagonals of each coarse cell, |diagonal| <= the hypotenuse of the cell's
-//     sides, at their rest lengths or their current ones where those are longer (project_cell).
+//     sides, at their rest lengths or their current ones where those are longer (project_cells).
 // Any two points of an inextensible sheet are at most their rest distance apart, so these never
 // fight the fine constraints, and bending (which shortens them) is free. After level l is
 // projected, the vertices of level l - 1 that it lacks move by the bilinear interpolation of their

@@ -2,6 +2,8 @@
 
 #include <drape/parallel.hpp>
 
+#include "lanes.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -60,13 +62,45 @@ inline void project_unilateral(Index a, Index b, float rest, std::span<Vec3> p, 
 /// lengths or, where a pair of opposite sides is longer now, at their current mean length. Stretch
 /// is the side constraints' work: a diagonal bounded by the rest sides alone would also shorten the
 /// other sides to make up for a stretched one, and compress the fine sheet (which then buckles).
-inline void project_cell(const HierarchyLevel::Cell& cell, std::span<Vec3> p, std::span<const float> inv_mass) {
-  const auto& q = cell.corners;
-  const float a = std::max(cell.a, 0.5f * ((p[q[1]] - p[q[0]]).norm() + (p[q[2]] - p[q[3]]).norm()));
-  const float b = std::max(cell.b, 0.5f * ((p[q[3]] - p[q[0]]).norm() + (p[q[2]] - p[q[1]]).norm()));
-  const float diagonal = std::sqrt(a * a + b * b);
-  project_unilateral(q[0], q[2], diagonal, p, inv_mass);
-  project_unilateral(q[1], q[3], diagonal, p, inv_mass);
+/// Four cells of one colour at once (lanes.hpp): a cell is bound by its seven square roots, which
+/// take two instructions here where they took eight. A short group repeats a cell in its spare
+/// lanes, which then write the same values to the same corners. Each lane's operations are those
+/// of the scalar form, in its order: max(a, (|q1 - q0| + |q2 - q3|) / 2), max(b, (|q3 - q0| +
+/// |q2 - q1|) / 2), diagonal = sqrt(a^2 + b^2), then project_unilateral(q0, q2) and (q1, q3).
+void project_cells(const HierarchyLevel::Cell* const (&cells)[4], std::span<Vec3> p, std::span<const float> inv_mass) {
+  using namespace lanes;
+  Index q[4][4];  // q[corner][lane]
+  for (int l = 0; l < 4; ++l)
+    for (int k = 0; k < 4; ++k) q[k][l] = cells[l]->corners[static_cast<std::size_t>(k)];
+  V3 corner[4];
+  F4 w[4];
+  for (int k = 0; k < 4; ++k) {
+    corner[k] = V3::gather(p.data(), q[k]);
+    w[k] = F4{inv_mass[q[k][0]], inv_mass[q[k][1]], inv_mass[q[k][2]], inv_mass[q[k][3]]};
+  }
+  auto norm = [](const V3& d) { return lanes::sqrt(dot(d, d)); };
+  auto at_least = [](F4 rest, F4 now) { return select(rest < now, now, rest); };  // std::max(rest, now)
+  const F4 half = splat(0.5f);
+  const F4 a = at_least(F4{cells[0]->a, cells[1]->a, cells[2]->a, cells[3]->a},
+                        half * (norm(corner[1] - corner[0]) + norm(corner[2] - corner[3])));
+  const F4 b = at_least(F4{cells[0]->b, cells[1]->b, cells[2]->b, cells[3]->b},
+                        half * (norm(corner[3] - corner[0]) + norm(corner[2] - corner[1])));
+  const F4 diagonal = lanes::sqrt(a * a + b * b);
+  // project_unilateral(i, j, diagonal) where it applies.
+  auto unilateral = [&](int i, int j) {
+    const F4 sum = w[i] + w[j];
+    const V3 d = corner[i] - corner[j];
+    const F4 length2 = dot(d, d);
+    const M4 apply = (sum != splat(0.0f)) & ~(length2 <= diagonal * diagonal);
+    const F4 length = lanes::sqrt(length2);
+    const V3 correction = ((length - diagonal) / (length * sum)) * d;
+    corner[i] = select(apply, corner[i] - w[i] * correction, corner[i]);
+    corner[j] = select(apply, corner[j] + w[j] * correction, corner[j]);
+  };
+  unilateral(0, 2);
+  unilateral(1, 3);
+  for (int k = 0; k < 4; ++k)
+    for (int l = 0; l < 4; ++l) p[q[k][l]] = corner[k].lane(l);
 }
 
 }  // namespace
@@ -228,8 +262,12 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
           project_unilateral(s.a, s.b, s.rest, p, w);
         });
       for (std::size_t c = 0; c + 1 < L.cell_offsets.size(); ++c)
-        parallel_each(L.cell_offsets[c], L.cell_offsets[c + 1], kGrain,
-                      [&](std::size_t k) { project_cell(L.cells[k], p, w); });
+        parallel_chunks(L.cell_offsets[c], L.cell_offsets[c + 1], kGrain, [&](const ChunkRange& range) {
+          for (std::size_t k = range.begin(); k < range.end(); k += 4) {
+            auto cell = [&](std::size_t j) { return &L.cells[std::min(k + j, range.end() - 1)]; };
+            project_cells({cell(0), cell(1), cell(2), cell(3)}, p, w);
+          }
+        });
     }
     // The children have not moved since the solve began: they take their parents' displacement.
     parallel_each(0, L.children.size(), kGrain, [&](std::size_t k) {
