@@ -6,6 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <bit>
+#include <random>
+
 using namespace drape;
 
 namespace {
@@ -95,4 +99,70 @@ TEST(ContactInsideTheSolve, CarriesThePlaneWithAMovingSolid) {
   // A further pass of the same substep (elapsed 0) does not move the plane again.
   const Contact& again = v.move(Vec3(0.0f, -0.003f, 0.0f), solids, 0.0f);
   EXPECT_NEAR(again.depth, kThickness - (-0.003f - (0.01f + h)), 1e-6f);
+}
+
+// On one sphere at rest the projection runs four vertices at a time (sphere_lanes.hpp); with a
+// second solid, out of reach, the same vertices take the scalar loop. Both must end to the bit at
+// the same positions and contacts, over every case: the field re-sampled or the search's plane
+// kept, a contact violated or not, friction static or kinetic, pinned vertices, vertices not
+// found, and a count of vertices that leaves the last ones to the scalar loop.
+TEST(ContactInsideTheSolve, SphereFourAtATimeGivesTheScalarBits) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  const Transform placement{Vec3(0.1f, -0.2f, 0.05f), axis_angle_degrees(Vec3(1, 2, 3), 37.0f), 1.3f};
+  const std::vector<Solid> alone{{"ball", Shape{Sphere{0.25f}, placement}, 0.4f}};
+  std::vector<Solid> with_far = alone;
+  with_far.push_back({"far", Shape{Plane{}, {Vec3(0.0f, -50.0f, 0.0f), Quat::Identity(), 1.0f}}, 0.0f});
+  const float radius = 0.25f * placement.scale;
+
+  constexpr std::size_t n = 4003;
+  std::vector<Vec3> x(n), p(n);
+  std::vector<float> inv_mass(n);
+  ContactSet one, two;
+  one.solid_count = 1;
+  two.solid_count = 2;
+  one.vertices.resize(n);
+  two.vertices.resize(2 * n);
+  std::size_t turned = 0, violated = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 out = Vec3(u(rng), u(rng), u(rng)).normalized();
+    x[i] = placement.translation + (radius + 0.004f * u(rng)) * out;
+    p[i] = x[i] + 0.003f * Vec3(u(rng), u(rng), u(rng));
+    inv_mass[i] = u(rng) < -0.8f ? 0.0f : 50.0f;
+    const bool found = u(rng) < 0.6f;
+    one.vertices.state[i] = found ? SlotState::Found : SlotState::Searched;
+    two.vertices.state[i] = one.vertices.state[i];
+    two.vertices.state[n + i] = SlotState::Culled;
+    Contact& c = one.vertices.contacts[i];
+    // Normals near the radial direction and some turned past 25 degrees from it.
+    const float turn = u(rng) < 0.0f ? 0.1f : 1.5f;
+    c.normal = (out + turn * Vec3(u(rng), u(rng), u(rng))).normalized();
+    c.depth = 0.003f * u(rng);
+    c.point = x[i];
+    two.vertices.contacts[i] = c;
+    turned += found && c.normal.dot((p[i] - placement.translation).normalized()) < 0.9f;
+    violated += found && (p[i] - placement.translation).norm() < radius + kThickness;
+  }
+  ASSERT_GT(turned, n / 10);
+  ASSERT_GT(violated, n / 10);
+
+  std::vector<Vec3> p_one = p, p_two = p;
+  project_vertex_contacts(p_one, x, inv_mass, alone, kThickness, 0.002f, 0.002f, one);
+  project_vertex_contacts(p_two, x, inv_mass, with_far, kThickness, 0.002f, 0.002f, two);
+  auto bits = [](const Vec3& v) {
+    return std::array<std::uint32_t, 3>{std::bit_cast<std::uint32_t>(v.x()), std::bit_cast<std::uint32_t>(v.y()),
+                                        std::bit_cast<std::uint32_t>(v.z())};
+  };
+  std::size_t moved = 0, mismatches = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    moved += p_one[i] != p[i];
+    const Contact &a = one.vertices.contacts[i], &b = two.vertices.contacts[i];
+    const bool same = bits(p_one[i]) == bits(p_two[i]) && bits(a.normal) == bits(b.normal) &&
+                      bits(a.point) == bits(b.point) && std::bit_cast<std::uint32_t>(a.depth) == std::bit_cast<std::uint32_t>(b.depth);
+    if (!same && mismatches++ < 5)
+      ADD_FAILURE() << "vertex " << i << ": p " << p_one[i].transpose() << " / " << p_two[i].transpose() << ", depth "
+                    << a.depth << " / " << b.depth;
+  }
+  EXPECT_EQ(mismatches, 0u);
+  EXPECT_GT(moved, n / 10) << "pushed out";
 }

@@ -2,6 +2,10 @@
 
 #include <drape/parallel.hpp>
 
+#include "sphere_lanes.hpp"
+
+#include <type_traits>
+
 namespace drape {
 namespace {
 
@@ -32,6 +36,75 @@ void carry(const Solid& solid, const Shape& shape, bool moving, const Vec3& poin
     c.depth -= c.normal.dot(point - surface);
   }
   c.point = point;
+}
+
+/// The vertices [begin, end) of the loop below, four at a time, where their only solid is a sphere
+/// at rest: carry and the projection of one contact (CorrectionSum with one push, its average, the
+/// friction) written lane-wise in the scalar code's order of operations (lanes.hpp), so each vertex
+/// and contact ends to the bit where the scalar loop leaves it (tested). Returns where it stopped:
+/// the scalar loop takes the last vertices. A push's square roots and divisions bound the scalar
+/// loop (a third of `stable`'s extra cost per substep at N = 128 was here).
+std::size_t project_on_resting_sphere(const SphereLanes& sphere, const Solid& solid, std::span<Vec3> p,
+                                      std::span<const Vec3> x, std::span<const float> inv_mass, float thickness,
+                                      float dt_s, ContactSlots& slots, std::size_t begin, std::size_t end) {
+  using namespace lanes;
+  const F4 zero = splat(0.0f), one = splat(1.0f);
+  std::size_t i = begin;
+  for (; i + 4 <= end; i += 4) {
+    bool any = false;
+    M4 found;
+    for (int k = 0; k < 4; ++k) {
+      const bool f = inv_mass[i + k] > 0.0f && slots.state[i + k] == SlotState::Found;
+      found[k] = f ? -1 : 0;
+      any |= f;
+    }
+    if (!any) continue;
+    // Lanes not found take their own position as the contact's: computed, never kept.
+    const Index at[4] = {static_cast<Index>(i), static_cast<Index>(i + 1), static_cast<Index>(i + 2),
+                         static_cast<Index>(i + 3)};
+    const V3 point = V3::gather(p.data(), at);
+    V3 normal = V3::splat(Vec3::UnitY()), surface = point;
+    F4 depth = zero;
+    for (int k = 0; k < 4; ++k) {
+      if (!found[k]) continue;
+      const Contact& c = slots.contacts[i + k];
+      normal.x[k] = c.normal.x(), normal.y[k] = c.normal.y(), normal.z[k] = c.normal.z();
+      surface.x[k] = c.point.x(), surface.y[k] = c.point.y(), surface.z[k] = c.point.z();
+      depth[k] = c.depth;
+    }
+    // carry
+    const SphereLanes::Field field = sphere.sample(point);
+    const M4 facing = dot(field.grad, normal) > splat(kSameFacing);
+    depth = select(facing, splat(thickness) - field.phi, depth - dot(normal, point - surface));
+    normal = select(facing, field.grad, normal);
+    for (int k = 0; k < 4; ++k) {
+      if (!found[k]) continue;
+      Contact& c = slots.contacts[i + k];
+      c.depth = depth[k];
+      c.normal = normal.lane(k);
+      c.point = point.lane(k);
+    }
+    // project: one push of `depth` along `normal`, averaged over one contribution
+    const V3 sum = V3{zero, zero, zero} + depth * normal;  // CorrectionSum::add, from zero
+    const F4 friction_sum = zero + depth * splat(solid.friction), weight = zero + depth;
+    const V3 average = one * sum;  // dp * (1 / count)
+    const F4 nn = lanes::sqrt(dot(sum, sum));
+    const V3 direction = select(nn > zero, (one / nn) * sum, V3::splat(Vec3::UnitY()));
+    const F4 per_weight = one / weight;
+    const F4 friction = friction_sum * per_weight;
+    const V3 surface_velocity = per_weight * V3{zero, zero, zero};
+    const F4 push = lanes::sqrt(dot(average, average));
+    const M4 apply = found & (depth > zero) & ~(push <= zero);
+    const V3 pushed = point + average;
+    const V3 moved = (pushed - V3::gather(x.data(), at)) - splat(dt_s) * surface_velocity;
+    const V3 tangential = moved - dot(moved, direction) * direction;
+    const F4 slip = lanes::sqrt(dot(tangential, tangential));
+    const F4 limit = friction * push;
+    const V3 kept = select(slip <= limit, tangential, (limit / slip) * tangential);
+    const V3 result = select(apply, pushed - kept, point);
+    for (int k = 0; k < 4; ++k) p[i + k] = result.lane(k);
+  }
+  return i;
 }
 
 }  // namespace
@@ -65,11 +138,18 @@ void project_vertex_contacts(std::span<Vec3> p, std::span<const Vec3> x, std::sp
     const bool moving = elapsed > 0.0f && !solid.velocity.at_rest();
     const bool last = s + 1 == ns;  // the last solid's pass also projects: one pass for one solid
     solid.shape.visit([&](const auto& shape) {
-      parallel_each(0, nv, 2048, [&](std::size_t i) {
-        if (inv_mass[i] <= 0.0f) return;
-        if (contacts.vertices.found(s * nv + i))
-          carry(solid, shape, moving, p[i], elapsed, thickness, contacts.vertices.contacts[s * nv + i]);
-        if (last) project(i);
+      parallel_chunks(0, nv, 2048, [&](const ChunkRange& range) {
+        std::size_t i = range.begin();
+        if constexpr (std::is_same_v<std::decay_t<decltype(shape)>, TypedShape<Sphere>>)
+          if (ns == 1 && solid.velocity.at_rest())
+            i = project_on_resting_sphere(SphereLanes{shape}, solid, p, x, inv_mass, thickness, dt_s,
+                                          contacts.vertices, i, range.end());
+        for (; i != range.end(); ++i) {
+          if (inv_mass[i] <= 0.0f) continue;
+          if (contacts.vertices.found(s * nv + i))
+            carry(solid, shape, moving, p[i], elapsed, thickness, contacts.vertices.contacts[s * nv + i]);
+          if (last) project(i);
+        }
       });
     });
   }

@@ -2,7 +2,7 @@
 
 #include <drape/parallel.hpp>
 
-#include "lanes.hpp"
+#include "sphere_lanes.hpp"
 
 #include <algorithm>
 #include <array>
@@ -256,87 +256,6 @@ template <class S, class E>
     return {p, bary, shape.sample(p), 0};
   }
 }
-
-/// The sphere's deepest points of four faces or edges at once: closed_form's projection of the
-/// centre and TypedShape::sample, written lane-wise in their order of operations (lanes.hpp), so
-/// each lane is closed_form's result to the bit (tested against it).
-struct SphereLanes {
-  const TypedShape<Sphere>& shape;
-  lanes::V3 centre = lanes::V3::splat(shape.transform.translation);
-
-  struct Field {
-    lanes::F4 phi;
-    lanes::V3 grad;
-  };
-  struct Deepest {
-    lanes::V3 point, bary;
-    Field field;
-    SurfacePoint lane(int k) const { return {point.lane(k), bary.lane(k), {field.phi[k], field.grad.lane(k)}, 0}; }
-  };
-
-  /// project_on_triangle's seven cases, each computed, the first that holds kept.
-  Deepest deepest(const lanes::V3& a, const lanes::V3& b, const lanes::V3& c) const {
-    using namespace lanes;
-    const F4 zero = splat(0.0f), one = splat(1.0f);
-    const V3 ab = b - a, ac = c - a, ap = centre - a, bp = centre - b, cp = centre - c;
-    const F4 d1 = dot(ab, ap), d2 = dot(ac, ap), d3 = dot(ab, bp), d4 = dot(ac, bp), d5 = dot(ab, cp),
-             d6 = dot(ac, cp);
-    const F4 vc = d1 * d4 - d3 * d2, vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
-    const F4 area = va + vb + vc;
-    const F4 denom = one / area;
-    const F4 v = vb * denom, w = vc * denom;
-    const M4 sliver = ~(area > zero);
-    V3 point = select(sliver, a, (a + v * ab) + w * ac);
-    V3 bary = select(sliver, V3{one, zero, zero}, V3{(one - v) - w, v, w});
-    auto keep = [&](M4 where, const V3& p, const V3& weights) {
-      point = select(where, p, point);
-      bary = select(where, weights, bary);
-    };
-    const F4 t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    keep((va <= zero) & ((d4 - d3) >= zero) & ((d5 - d6) >= zero) & ((d4 - d3) + (d5 - d6) > zero), b + t_bc * (c - b),
-         {zero, one - t_bc, t_bc});
-    const F4 t_ac = d2 / (d2 - d6);
-    keep((vb <= zero) & (d2 >= zero) & (d6 <= zero) & (d2 - d6 > zero), a + t_ac * ac, {one - t_ac, zero, t_ac});
-    keep((d6 >= zero) & (d5 <= d6), c, {zero, zero, one});
-    const F4 t_ab = d1 / (d1 - d3);
-    keep((vc <= zero) & (d1 >= zero) & (d3 <= zero) & (d1 - d3 > zero), a + t_ab * ab, {one - t_ab, t_ab, zero});
-    keep((d3 >= zero) & (d4 <= d3), b, {zero, one, zero});
-    keep((d1 <= zero) & (d2 <= zero), a, {one, zero, zero});
-    return {point, bary, sample(point)};
-  }
-
-  /// project_on_segment: t = clamp((q - a).(b - a) / |b - a|^2, 0, 1), 0 on a point.
-  Deepest deepest(const lanes::V3& a, const lanes::V3& b) const {
-    using namespace lanes;
-    const F4 zero = splat(0.0f), one = splat(1.0f);
-    const V3 ab = b - a;
-    const F4 len2 = dot(ab, ab);
-    const F4 t0 = dot(centre - a, ab) / len2;
-    const F4 t = select(len2 > zero, select(t0 < zero, zero, select(one < t0, one, t0)), zero);
-    const V3 point = a + t * ab;
-    return {point, {one - t, t, zero}, sample(point)};
-  }
-
-  /// TypedShape<Sphere>::sample at four points.
-  Field sample(const lanes::V3& point) const {
-    using namespace lanes;
-    const V3 d = point - centre;
-    const F4 inverse_scale = splat(shape.inverse_scale);
-    auto along = [&](const Vec3& axis) {
-      return inverse_scale * ((splat(axis.x()) * d.x + splat(axis.y()) * d.y) + splat(axis.z()) * d.z);
-    };
-    const V3 local{along(shape.axes[0]), along(shape.axes[1]), along(shape.axes[2])};
-    const F4 n = lanes::sqrt(dot(local, local));
-    const F4 phi = (n - splat(shape.geometry.radius)) * splat(shape.transform.scale);
-    const M4 has_direction = n > splat(0.0f);
-    const V3 direction = select(has_direction, (splat(1.0f) / n) * local, V3::splat(Vec3::UnitY()));
-    auto component = [&](int k) {
-      return (direction.x * splat(shape.axes[0][k]) + direction.y * splat(shape.axes[1][k])) +
-             direction.z * splat(shape.axes[2][k]);
-    };
-    return {phi, {component(0), component(1), component(2)}};
-  }
-};
 
 /// The field at each corner of `element`, sampled.
 template <class S, class E>
