@@ -28,10 +28,31 @@ void parallel_chunks(std::size_t begin, std::size_t end, std::size_t grain, Body
   tbb::parallel_for(all, body);
 }
 
+/// parallel_chunks for loops whose elements all take about the same time (a colour of
+/// constraints): the range is cut into one contiguous piece per thread, no piece is stolen, so each
+/// thread meets the same vertices in every colour and pass, in its own cache.
+template <class Body>
+void parallel_even_chunks(std::size_t begin, std::size_t end, std::size_t grain, Body&& body) {
+  const ChunkRange all(begin, end, grain);
+  if (!all.is_divisible()) {
+    if (!all.empty()) body(all);
+    return;
+  }
+  tbb::parallel_for(all, body, tbb::static_partitioner());
+}
+
 /// f(i) for every i in [begin, end), chunked as parallel_chunks does.
 template <class F>
 void parallel_each(std::size_t begin, std::size_t end, std::size_t grain, F&& f) {
   parallel_chunks(begin, end, grain, [&](const ChunkRange& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) f(i);
+  });
+}
+
+/// f(i) for every i in [begin, end), chunked as parallel_even_chunks does.
+template <class F>
+void parallel_even_each(std::size_t begin, std::size_t end, std::size_t grain, F&& f) {
+  parallel_even_chunks(begin, end, grain, [&](const ChunkRange& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i) f(i);
   });
 }
