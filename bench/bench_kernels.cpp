@@ -171,10 +171,13 @@ BENCHMARK(BM_Substep)->Arg(32)->Arg(64)->Arg(128)->Unit(benchmark::kMicrosecond)
 /// The sheet of SheetOnSphere after 300 substeps (0.6 s): landed and draped, with the contact set
 /// a collision step meets in the scene's window.
 struct LandedSheet : SheetOnSphere {
-  explicit LandedSheet(int n) : SheetOnSphere(n) {
+  explicit LandedSheet(int n, ResponseMethod method = ResponseMethod::Proposed) : SheetOnSphere(n) {
+    settings.method = method;
     Stepper stepper(topology, solids, settings);
     for (int k = 0; k < 300; ++k) stepper.substep(state);
+    contacts = stepper.contacts();
   }
+  ContactSet contacts;  ///< the last substep's search
 };
 
 // One collision step's contact search over faces, edges and vertices of the landed sheet: against
@@ -210,6 +213,40 @@ void BM_GatherCorrections(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(contributions));
 }
 BENCHMARK(BM_GatherCorrections)->Arg(32)->Arg(128)->Unit(benchmark::kMicrosecond);
+
+// The stable response's vertex contacts inside the solve (one pass), on the landed sheet's
+// predicted positions and the contacts its last search found within the speculative margin: on
+// the sphere alone (four vertices at a time) and with a second solid out of reach, which takes
+// the general loop over the same contacts.
+void BM_VertexContacts(benchmark::State& state) {
+  const LandedSheet s(static_cast<int>(state.range(0)), ResponseMethod::Stable);
+  const bool general = state.range(1) != 0;
+  state.SetLabel(general ? "sphere and a far plane (general loop)" : "sphere alone (four lanes)");
+  std::vector<Solid> solids = s.solids;
+  ContactSet contacts = s.contacts;
+  if (general) {
+    solids.push_back({"far", Shape{Plane{}, {Vec3(0.0f, -50.0f, 0.0f), Quat::Identity(), 1.0f}}, 0.0f});
+    contacts.solid_count = 2;
+    contacts.vertices.resize(2 * s.state.size());  // the far plane's slots stay culled
+  }
+  const float h = s.settings.substep_dt();
+  std::vector<Vec3> predicted(s.state.size()), p;
+  for (std::size_t i = 0; i < predicted.size(); ++i)
+    predicted[i] = s.state.x[i] + h * (s.state.v[i] + h * s.settings.gravity);
+  ContactSet scratch;
+  for (auto _ : state) {
+    state.PauseTiming();
+    p = predicted;
+    scratch = contacts;
+    state.ResumeTiming();
+    project_vertex_contacts(p, s.state.x, s.state.inv_mass, solids, s.settings.contact.thickness, h, h, scratch);
+  }
+  std::size_t found = 0;
+  for (std::size_t i = 0; i < s.state.size(); ++i) found += contacts.vertices.found(i);
+  state.counters["found"] = static_cast<double>(found);
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.state.size()));
+}
+BENCHMARK(BM_VertexContacts)->Args({128, 0})->Args({128, 1})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
