@@ -84,6 +84,22 @@ TEST_F(Bench, JsonHasTheMetricsNamesAndConsistentFigures) {
   std::sort(seen.begin(), seen.end());
   EXPECT_EQ(seen, (std::vector<std::string>{"plane/baseline", "plane/proposed", "sphere/baseline", "sphere/proposed"}));
 
+  // Each other response's median against proposed's of the same scene (issue 8's cost measure).
+  EXPECT_NE(r.output.find("Against proposed"), std::string::npos);
+  for (const nlohmann::json& row : doc["runs"]) {
+    SCOPED_TRACE(row.dump());
+    if (row["method"] == "proposed") {
+      EXPECT_FALSE(row.contains("ms_per_frame_to_proposed"));
+      continue;
+    }
+    const auto proposed = std::find_if(doc["runs"].begin(), doc["runs"].end(), [&](const nlohmann::json& o) {
+      return o["method"] == "proposed" && o["scene"] == row["scene"];
+    });
+    ASSERT_NE(proposed, doc["runs"].end());
+    EXPECT_NEAR(row["ms_per_frame_to_proposed"].get<double>(),
+                row["ms_per_frame"].get<double>() / (*proposed)["ms_per_frame"].get<double>(), 1e-9);
+  }
+
   // The response overhead: one row per scene, N and thread count, on a contact set at rest.
   ASSERT_EQ(doc["response_overhead"].size(), 2u);
   for (const nlohmann::json& o : doc["response_overhead"]) {

@@ -315,6 +315,18 @@ BenchResult run_bench(const BenchPlan& plan, const std::function<void(int, int)>
   return result;
 }
 
+const Row* proposed_beside(const BenchResult& result, const Row& row) {
+  const Config& c = *row.config;
+  if (!row.error.empty() || c.engine != "drape" || c.scene.step.method == ResponseMethod::Proposed) return nullptr;
+  for (const Row& other : result.rows) {
+    const Config& o = *other.config;
+    if (other.error.empty() && o.engine == "drape" && o.scene.step.method == ResponseMethod::Proposed &&
+        o.scene.name == c.scene.name && o.threads == c.threads && o.scene.cloth.grid_columns == c.scene.cloth.grid_columns)
+      return &other;
+  }
+  return nullptr;
+}
+
 nlohmann::json bench_json(const BenchPlan& plan, const BenchResult& result) {
   using nlohmann::json;
   json runs = json::array();
@@ -337,6 +349,7 @@ nlohmann::json bench_json(const BenchPlan& plan, const BenchResult& result) {
       row["ms_per_frame_min"] = r.ms_min();
       row["ms_per_frame_max"] = r.ms_max();
       row["ms_per_frame_mean"] = r.ms_mean();
+      if (const Row* proposed = proposed_beside(result, r)) row["ms_per_frame_to_proposed"] = r.ms_median() / proposed->ms_median();
       row["vertex_substeps_per_s"] = r.vertex_substeps_per_s();
       row["peak_rss_mib"] = r.memory.peak_rss_mib;
       row["rss_growth_mib"] = r.memory.growth_mib ? json(*r.memory.growth_mib) : json();

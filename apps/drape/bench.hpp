@@ -157,7 +157,12 @@ struct BenchResult {
 /// the response overheads. `on_frame(done, total)` counts frames of the rounds (untimed).
 BenchResult run_bench(const BenchPlan& plan, const std::function<void(int, int)>& on_frame);
 
-/// The result with the METRICS.md names (ms_per_frame, jitter_rms, ...) for every configuration.
+/// drape's `proposed` run of the same scene, N and thread limit as `row`, when the plan ran it and
+/// `row` is another drape response (issue 8 measures `stable`'s cost against it); else nullptr.
+const Row* proposed_beside(const BenchResult& result, const Row& row);
+
+/// The result with the METRICS.md names (ms_per_frame, jitter_rms, ...) for every configuration,
+/// and, beside `proposed`'s run, ms_per_frame_to_proposed: the ratio of the two medians.
 nlohmann::json bench_json(const BenchPlan& plan, const BenchResult& result);
 
 }  // namespace drape::cli::bench

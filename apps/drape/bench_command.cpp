@@ -108,6 +108,20 @@ void print_result(const bench::BenchPlan& plan, const bench::BenchResult& result
   }
   print_table(split, kKeyHeader.size());
 
+  // Each other response beside proposed's run of the same scene, N and thread limit.
+  std::vector<std::vector<std::string>> responses{with_key(kKeyHeader, {"ms", "proposed ms", "/ proposed"})};
+  for (const Row& r : result.rows) {
+    const Row* proposed = bench::proposed_beside(result, r);
+    if (!proposed) continue;
+    char ratio[32];
+    std::snprintf(ratio, sizeof ratio, "%.2f", r.ms_median() / proposed->ms_median());
+    responses.push_back(with_key(key(r), {number(r.ms_median()), number(proposed->ms_median()), ratio}));
+  }
+  if (responses.size() > 1) {
+    std::printf("\nAgainst proposed (median ms per frame, the same scene, N and thread limit):\n");
+    print_table(responses, kKeyHeader.size());
+  }
+
   // --vs bullet: each drape row beside Bullet's run of the same scene, N and thread limit.
   std::vector<std::vector<std::string>> versus{
       with_key(kKeyHeader, {"drape ms", "Bullet ms", "Bullet / drape", "max_penetration drape", "Bullet"})};
