@@ -8,6 +8,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
 
 #include <cstddef>
@@ -16,43 +17,32 @@ namespace drape {
 
 using ChunkRange = tbb::blocked_range<std::size_t>;
 
+/// How parallel_chunks and parallel_each cut a range among the threads.
+enum class Split {
+  AsAsked,  ///< as the threads ask for work (TBB's auto partitioner): for uneven work per element
+  /// One contiguous piece per thread (TBB's static partitioner), the same pieces in every call:
+  /// for loops whose elements all take about the same time (a colour of constraints), so each
+  /// thread meets the same vertices again, in its own cache, colour after colour and pass after pass.
+  Even,
+};
+
 /// body(ChunkRange) over [begin, end) in chunks of at least `grain` elements: in parallel, or at once
 /// on this thread when the range is no bigger than one split would leave.
-template <class Body>
+template <Split split = Split::AsAsked, class Body>
 void parallel_chunks(std::size_t begin, std::size_t end, std::size_t grain, Body&& body) {
   const ChunkRange all(begin, end, grain);
   if (!all.is_divisible()) {
     if (!all.empty()) body(all);
     return;
   }
-  tbb::parallel_for(all, body);
-}
-
-/// parallel_chunks for loops whose elements all take about the same time (a colour of
-/// constraints): the range is cut into one contiguous piece per thread, no piece is stolen, so each
-/// thread meets the same vertices in every colour and pass, in its own cache.
-template <class Body>
-void parallel_even_chunks(std::size_t begin, std::size_t end, std::size_t grain, Body&& body) {
-  const ChunkRange all(begin, end, grain);
-  if (!all.is_divisible()) {
-    if (!all.empty()) body(all);
-    return;
-  }
-  tbb::parallel_for(all, body, tbb::static_partitioner());
+  if constexpr (split == Split::Even) tbb::parallel_for(all, body, tbb::static_partitioner());
+  else tbb::parallel_for(all, body);
 }
 
 /// f(i) for every i in [begin, end), chunked as parallel_chunks does.
-template <class F>
+template <Split split = Split::AsAsked, class F>
 void parallel_each(std::size_t begin, std::size_t end, std::size_t grain, F&& f) {
-  parallel_chunks(begin, end, grain, [&](const ChunkRange& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) f(i);
-  });
-}
-
-/// f(i) for every i in [begin, end), chunked as parallel_even_chunks does.
-template <class F>
-void parallel_even_each(std::size_t begin, std::size_t end, std::size_t grain, F&& f) {
-  parallel_even_chunks(begin, end, grain, [&](const ChunkRange& range) {
+  parallel_chunks<split>(begin, end, grain, [&](const ChunkRange& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i) f(i);
   });
 }

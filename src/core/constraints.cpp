@@ -23,7 +23,7 @@ void project_group(const ConstraintGroup& group, std::span<Vec3> p, std::span<co
   constexpr std::size_t grain = 256;
   for (std::size_t c = 0; c < group.colour_count(); ++c) {
     const std::size_t begin = group.colour_offsets[c], end = group.colour_offsets[c + 1];
-    parallel_even_each(begin, end, grain, [&](std::size_t k) {
+    parallel_each<Split::Even>(begin, end, grain, [&](std::size_t k) {
       project_distance(group.constraints[k], p, inv_mass, alpha_tilde, lambda[k]);
     });
   }

@@ -220,11 +220,11 @@ HierarchySolver::HierarchySolver(const ClothTopology& topology, int max_levels, 
 
 void HierarchySolver::weigh(std::span<const float> inv_mass) {
   constexpr float pinned = std::numeric_limits<float>::infinity();
-  parallel_even_each(0, inv_mass.size(), kGrain,
+  parallel_each<Split::Even>(0, inv_mass.size(), kGrain,
                 [&](std::size_t i) { mass_[i] = inv_mass[i] > 0.0f ? 1.0f / inv_mass[i] : pinned; });
   for (std::size_t l = 0; l < hierarchy_.levels.size(); ++l) {
     const HierarchyLevel& L = hierarchy_.levels[l];
-    parallel_even_each(0, L.vertices.size(), kGrain, [&](std::size_t k) {
+    parallel_each<Split::Even>(0, L.vertices.size(), kGrain, [&](std::size_t k) {
       const Index j = L.vertices[k];
       float m = mass_[j];
       for (std::size_t e = L.child_offsets[k]; e != L.child_offsets[k + 1]; ++e)
@@ -248,21 +248,21 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
   if (!std::equal(inv_mass.begin(), inv_mass.end(), weighed_.begin(), weighed_.end())) weigh(inv_mass);
 
   const std::vector<Index>& particles = levels.front().vertices;  // every level's particles
-  parallel_even_each(0, particles.size(), kGrain, [&](std::size_t k) { start_[particles[k]] = p[particles[k]]; });
+  parallel_each<Split::Even>(0, particles.size(), kGrain, [&](std::size_t k) { start_[particles[k]] = p[particles[k]]; });
 
   for (std::size_t l = levels.size(); l-- > 0;) {
     const HierarchyLevel& L = levels[l];
-    parallel_even_each(0, L.vertices.size(), kGrain, [&](std::size_t k) { w_[L.vertices[k]] = inv_mass_[l][k]; });
+    parallel_each<Split::Even>(0, L.vertices.size(), kGrain, [&](std::size_t k) { w_[L.vertices[k]] = inv_mass_[l][k]; });
     const std::span<const float> w = w_;
     for (int it = 0; it < iterations_; ++it) {
       const ConstraintGroup& g = L.sides;
       for (std::size_t c = 0; c < g.colour_count(); ++c)
-        parallel_even_each(g.colour_offsets[c], g.colour_offsets[c + 1], kGrain, [&](std::size_t k) {
+        parallel_each<Split::Even>(g.colour_offsets[c], g.colour_offsets[c + 1], kGrain, [&](std::size_t k) {
           const DistanceConstraint& s = g.constraints[k];
           project_unilateral(s.a, s.b, s.rest, p, w);
         });
       for (std::size_t c = 0; c + 1 < L.cell_offsets.size(); ++c)
-        parallel_even_chunks(L.cell_offsets[c], L.cell_offsets[c + 1], kGrain, [&](const ChunkRange& range) {
+        parallel_chunks<Split::Even>(L.cell_offsets[c], L.cell_offsets[c + 1], kGrain, [&](const ChunkRange& range) {
           for (std::size_t k = range.begin(); k < range.end(); k += 4) {
             auto cell = [&](std::size_t j) { return &L.cells[std::min(k + j, range.end() - 1)]; };
             project_cells({cell(0), cell(1), cell(2), cell(3)}, p, w);
@@ -270,7 +270,7 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
         });
     }
     // The children have not moved since the solve began: they take their parents' displacement.
-    parallel_even_each(0, L.children.size(), kGrain, [&](std::size_t k) {
+    parallel_each<Split::Even>(0, L.children.size(), kGrain, [&](std::size_t k) {
       const HierarchyLevel::Child& child = L.children[k];
       if (inv_mass[child.vertex] == 0.0f) return;
       Vec3 d = Vec3::Zero();
