@@ -46,7 +46,7 @@ void carry(const Solid& solid, const Shape& shape, bool moving, const Vec3& poin
 /// loop (a third of `stable`'s extra cost per substep at N = 128 was here).
 std::size_t project_on_resting_sphere(const SphereLanes& sphere, const Solid& solid, std::span<Vec3> p,
                                       std::span<const Vec3> x, std::span<const float> inv_mass, float thickness,
-                                      float dt_s, ContactSlots& slots, std::size_t begin, std::size_t end) {
+                                      ContactSlots& slots, std::size_t begin, std::size_t end) {
   using namespace lanes;
   const F4 zero = splat(0.0f), one = splat(1.0f);
   std::size_t i = begin;
@@ -84,19 +84,17 @@ std::size_t project_on_resting_sphere(const SphereLanes& sphere, const Solid& so
       c.normal = normal.lane(k);
       c.point = point.lane(k);
     }
-    // project: one push of `depth` along `normal`, averaged over one contribution
-    const V3 sum = V3{zero, zero, zero} + depth * normal;  // CorrectionSum::add, from zero
-    const F4 friction_sum = zero + depth * splat(solid.friction), weight = zero + depth;
-    const V3 average = one * sum;  // dp * (1 / count)
-    const F4 nn = lanes::sqrt(dot(sum, sum));
-    const V3 direction = select(nn > zero, (one / nn) * sum, V3::splat(Vec3::UnitY()));
-    const F4 per_weight = one / weight;
-    const F4 friction = friction_sum * per_weight;
-    const V3 surface_velocity = per_weight * V3{zero, zero, zero};
-    const F4 push = lanes::sqrt(dot(average, average));
+    // project: one push of `depth` along `normal`, averaged over one contribution. On the lanes
+    // kept (depth > 0) the average's identities are exact and left out: dp * (1 / 1) is dp, so the
+    // push is |dp|; the sums of friction and weight start from 0 + a positive value; the surface
+    // of a solid at rest has no velocity. The sum of dp keeps its 0 + (0 + -0 is +0).
+    const V3 dp = V3{zero, zero, zero} + depth * normal;
+    const F4 push = lanes::sqrt(dot(dp, dp));
+    const V3 direction = select(push > zero, (one / push) * dp, V3::splat(Vec3::UnitY()));
+    const F4 friction = (depth * splat(solid.friction)) * (one / depth);
     const M4 apply = found & (depth > zero) & ~(push <= zero);
-    const V3 pushed = point + average;
-    const V3 moved = (pushed - V3::gather(x.data(), at)) - splat(dt_s) * surface_velocity;
+    const V3 pushed = point + dp;
+    const V3 moved = pushed - V3::gather(x.data(), at);
     const V3 tangential = moved - dot(moved, direction) * direction;
     const F4 slip = lanes::sqrt(dot(tangential, tangential));
     const F4 limit = friction * push;
@@ -142,7 +140,7 @@ void project_vertex_contacts(std::span<Vec3> p, std::span<const Vec3> x, std::sp
         std::size_t i = range.begin();
         if constexpr (std::is_same_v<std::decay_t<decltype(shape)>, TypedShape<Sphere>>)
           if (ns == 1 && solid.velocity.at_rest())
-            i = project_on_resting_sphere(SphereLanes{shape}, solid, p, x, inv_mass, thickness, dt_s,
+            i = project_on_resting_sphere(SphereLanes{shape}, solid, p, x, inv_mass, thickness,
                                           contacts.vertices, i, range.end());
         for (; i != range.end(); ++i) {
           if (inv_mass[i] <= 0.0f) continue;
