@@ -315,13 +315,17 @@ BenchResult run_bench(const BenchPlan& plan, const std::function<void(int, int)>
   return result;
 }
 
+bool same_case(const Config& a, const Config& b) {
+  return a.scene.name == b.scene.name && a.threads == b.threads &&
+         a.scene.cloth.grid_columns == b.scene.cloth.grid_columns;
+}
+
 const Row* proposed_beside(const BenchResult& result, const Row& row) {
   const Config& c = *row.config;
   if (!row.error.empty() || c.engine != "drape" || c.scene.step.method == ResponseMethod::Proposed) return nullptr;
   for (const Row& other : result.rows) {
     const Config& o = *other.config;
-    if (other.error.empty() && o.engine == "drape" && o.scene.step.method == ResponseMethod::Proposed &&
-        o.scene.name == c.scene.name && o.threads == c.threads && o.scene.cloth.grid_columns == c.scene.cloth.grid_columns)
+    if (other.error.empty() && o.engine == "drape" && o.scene.step.method == ResponseMethod::Proposed && same_case(o, c))
       return &other;
   }
   return nullptr;

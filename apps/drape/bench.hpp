@@ -157,6 +157,9 @@ struct BenchResult {
 /// the response overheads. `on_frame(done, total)` counts frames of the rounds (untimed).
 BenchResult run_bench(const BenchPlan& plan, const std::function<void(int, int)>& on_frame);
 
+/// Two configurations of the same scene, N and thread limit (another engine or response beside).
+bool same_case(const Config& a, const Config& b);
+
 /// drape's `proposed` run of the same scene, N and thread limit as `row`, when the plan ran it and
 /// `row` is another drape response (issue 8 measures `stable`'s cost against it); else nullptr.
 const Row* proposed_beside(const BenchResult& result, const Row& row);

@@ -128,10 +128,7 @@ void print_result(const bench::BenchPlan& plan, const bench::BenchResult& result
   for (const Row& r : result.rows) {
     if (!r.error.empty() || r.config->engine != "drape") continue;
     for (const Row& b : result.rows) {
-      const bench::Config &c = *r.config, &o = *b.config;
-      if (!b.error.empty() || o.engine != "bullet" || o.scene.name != c.scene.name || o.threads != c.threads ||
-          o.scene.cloth.grid_columns != c.scene.cloth.grid_columns)
-        continue;
+      if (!b.error.empty() || b.config->engine != "bullet" || !bench::same_case(*b.config, *r.config)) continue;
       char ratio[32];
       std::snprintf(ratio, sizeof ratio, "%.2f", b.ms_median() / r.ms_median());
       versus.push_back(with_key(key(r), {number(r.ms_median()), number(b.ms_median()), ratio,
