@@ -54,7 +54,7 @@ bool soak(const std::string& name, const std::vector<std::string>& overrides, in
   drape::ClothState state = drape::make_state(scene.cloth, scene.mass, scene.pins);
   drape::release(state, scene.initial_velocity, scene.step);
   drape::Stepper stepper(topology, scene.solids, scene.step);
-  io::StateGuard guard(topology, scene.guards);
+  io::StateGuard guard(topology, scene.guards, &scene.step);
 
   std::mt19937 rng(seed);
   std::uniform_int_distribution<std::size_t> vertex(0, state.size() - 1);

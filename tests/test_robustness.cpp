@@ -169,7 +169,7 @@ TEST(Guards, NonFiniteStateNamesFrameAndVertex) {
   const io::Scene s = small_scene({});
   const drape::ClothTopology topology = drape::build_topology(s.cloth);
   drape::ClothState state = drape::make_state(s.cloth, s.mass, s.pins);
-  io::StateGuard guard(topology, s.guards);
+  io::StateGuard guard(topology, s.guards, &s.step);
   EXPECT_NO_THROW(guard.check(state, 1, 0.01f, "x.json"));
   state.v[7].y() = std::numeric_limits<float>::quiet_NaN();
   try {
@@ -196,6 +196,35 @@ TEST(Guards, GrowingStretchErrorStops) {
   EXPECT_NE(message.find("the stretch error keeps growing"), std::string::npos) << message;
   EXPECT_NE(message.find(", vertex "), std::string::npos) << message;
   EXPECT_NE(message.find("try \"hierarchy_levels\": 16"), std::string::npos) << "a grid cloth: " << message;
+}
+
+// The strain error names the hierarchy only where it is off: `stable` runs it already, and another
+// engine's state (nullptr) has no drape remedies.
+TEST(Guards, StrainHintNamesTheHierarchyOnlyWhereItIsOff) {
+  const io::Scene s = small_scene({});
+  const drape::ClothTopology topology = drape::build_topology(s.cloth);
+  auto hint = [&](const drape::StepSettings* step) {
+    drape::ClothState state = drape::make_state(s.cloth, s.mass, s.pins);
+    io::StateGuard guard(topology, s.guards, step);
+    try {
+      for (int frame = 1; frame <= 10; ++frame) {  // a corner pulled further out every frame
+        state.x[0].x() -= 0.5f;
+        guard.check(state, frame, 0.01f, "x.json");
+      }
+    } catch (const io::RunError& e) {
+      const std::string message = e.what();
+      EXPECT_NE(message.find("the stretch error keeps growing"), std::string::npos) << message;
+      return message.substr(message.find("; try"));
+    }
+    ADD_FAILURE() << "the guard did not stop";
+    return std::string();
+  };
+  drape::StepSettings step = s.step;
+  step.method = drape::ResponseMethod::Proposed;
+  EXPECT_EQ(hint(&step), "; try \"hierarchy_levels\": 16, more iterations or substeps (or raise guards.max_strain)");
+  step.method = drape::ResponseMethod::Stable;
+  EXPECT_EQ(hint(&step), "; try more iterations or substeps (or raise guards.max_strain)");
+  EXPECT_EQ(hint(nullptr), "; try more iterations or substeps (or raise guards.max_strain)");
 }
 
 TEST_F(Robustness, AFailedRunKeepsItsFramesAndWritesNoNaN) {

@@ -118,7 +118,7 @@ std::vector<ResponseOverhead> measure_overhead(const io::Scene& scene, const std
     ClothState state = make_state(scene.cloth, scene.mass, scene.pins);
     release(state, scene.initial_velocity, scene.step);
     Stepper stepper(topology, scene.solids, scene.step);
-    io::StateGuard guard(topology, scene.guards);
+    io::StateGuard guard(topology, scene.guards, &scene.step);
     {
       const tbb::global_control limit(
           tbb::global_control::max_allowed_parallelism,

@@ -271,7 +271,7 @@ BulletRun run_bullet(const io::Scene& scene, const std::function<void()>& on_fra
   release(state, scene.initial_velocity, scene.step);
   MetricsRecorder recorder(topology, scene.solids, scene.step.gravity, scene.metrics);
   recorder.start(state);
-  io::StateGuard guard(topology, scene.guards);
+  io::StateGuard guard(topology, scene.guards, nullptr);  // Bullet's state: no drape remedies
 
   BulletRun run;
   for (int frame = 1; frame <= scene.frames; ++frame) {

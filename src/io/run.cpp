@@ -130,8 +130,8 @@ void StateGuard::check(const ClothState& s, int frame, float dt, const std::stri
          << ", grew " << strain_growth << " frames in a row)";
     // The hierarchy holds fine grids that one pass per substep cannot (sphere at N = 128).
     fail(strained, what.str(),
-         topology_.grid_columns > 0 ? "try \"hierarchy_levels\": 16, more iterations or substeps (or raise guards.max_strain)"
-                                    : "try more iterations or substeps (or raise guards.max_strain)");
+         hierarchy_would_help_ ? "try \"hierarchy_levels\": 16, more iterations or substeps (or raise guards.max_strain)"
+                               : "try more iterations or substeps (or raise guards.max_strain)");
   }
 }
 
@@ -225,7 +225,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpo
   Stepper stepper(topology, scene.solids, scene.step);
   MetricsRecorder recorder(topology, stepper.solids(), scene.step.gravity, scene.metrics);
   recorder.start(state);
-  StateGuard guard(topology, scene.guards);
+  StateGuard guard(topology, scene.guards, &scene.step);
 
   RunResult result;
   result.threads = static_cast<int>(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));

@@ -112,7 +112,12 @@ ResumePoint prepare_resume(const std::filesystem::path& dir);
 /// edges), so it runs every frame, outside the stepper.
 class StateGuard {
  public:
-  StateGuard(const ClothTopology& topology, const Guards& guards) : topology_(topology), guards_(guards) {}
+  /// `step`: the settings of the drape stepper that advances the state, so that a growing strain
+  /// names the remedies it has not in use (the hierarchy, for a grid cloth without it); nullptr
+  /// for another engine's state.
+  StateGuard(const ClothTopology& topology, const Guards& guards, const StepSettings* step)
+      : topology_(topology), guards_(guards), hierarchy_would_help_(step && topology.grid_columns > 0 &&
+                                                                    step->hierarchy_levels_in_use() == 0) {}
   /// Throws RunError "SOURCE: ... at frame F (t = T s), vertex I ..." when a vertex is not finite,
   /// moves faster than guards.max_speed, or the largest edge strain is above guards.max_strain and
   /// has grown for kStrainGrowthFrames frames in a row.
@@ -123,6 +128,7 @@ class StateGuard {
  private:
   const ClothTopology& topology_;
   Guards guards_;
+  bool hierarchy_would_help_;
 };
 
 }  // namespace drape::io
