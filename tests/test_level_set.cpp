@@ -183,6 +183,24 @@ TEST(LevelSet, CacheAndVdbFilesGiveTheSameField) {
   EXPECT_THROW(io::read_level_set(kMeshes / "spot.obj"), io::MeshError);
 }
 
+// SCENES.md's `mesh` scene starts the sheet 0.3 m above the mesh's top, whichever mesh is named:
+// `cloth.above` measures from the highest vertex of the fitted, rotated mesh.
+TEST(LevelSet, SheetStartsAboveTheTopOfWhicheverMeshIsNamed) {
+  setenv("DRAPE_CACHE_DIR", "", 1);
+  const io::Scene s = io::load_scene(fs::path(DRAPE_SOURCE_DIR) / "scenes/mesh.json",
+                                     {"solids.0.file=" + (kMeshes / "spot.obj").string(), "solids.0.voxel=0.01",
+                                      "solids.0.rotation={\"axis\": [0, 0, 1], \"degrees\": 90}"});
+  const io::SolidMesh spot = io::read_solid_mesh(kMeshes / "spot.obj");
+  const io::Bounds b = io::bounds_of(spot.positions);
+  const float scale = 0.5f / b.size().maxCoeff();
+  const Transform& placed = s.solids.at(0).shape.transform;
+  float top = std::numeric_limits<float>::lowest();
+  for (const Vec3& p : spot.positions) top = std::max(top, placed.to_world(scale * (p - b.center())).y());
+  // Lying on its side spot stands 0.27 m tall, not the 0.5 m of its longest side.
+  EXPECT_NEAR(top, 0.2745f, 1e-3f);
+  for (const Vec3& x : s.cloth.positions) ASSERT_NEAR(x.y(), top + 0.3f, 1e-5f) << "a flat sheet 0.3 m above the top";
+}
+
 TEST(LevelSet, MeshSolidFitsAndRestsOnTheGround) {
   setenv("DRAPE_CACHE_DIR", "", 1);  // no cache: this test must not depend on one
   const io::Scene s = io::load_scene(fs::path(DRAPE_SOURCE_DIR) / "scenes/mesh.json",

@@ -163,10 +163,11 @@ TEST(DraggedSolid, LiftsTheSheetAtTheDragsVelocityAndStopsWithIt) {
 
 namespace {
 
-/// A sheet dropped over a mesh of ../shared/meshes in the `mesh` scene, coarsened and cut to the
-/// landing (it lands at about 0.35 s) to keep the suite quick. Not issue 4's whole target: on the
-/// full scene (32 x 32, 3 s) `proposed` ends 11.5 mm inside the bunny, three voxels, as the
-/// stretch pulls the wrapped sheet in (docs/contact.md); `stable` holds it out (the test below).
+/// A sheet dropped over a mesh of ../shared/meshes in the `mesh` scene (0.3 m above its top),
+/// coarsened and cut to the landing (it lands at about 0.25 s) to keep the suite quick. Not issue
+/// 4's whole target: on the full scene (32 x 32, 3 s) `proposed` ends 21 mm inside the bunny, five
+/// voxels, as the stretch pulls the wrapped sheet in (docs/contact.md); `stable` holds it out (the
+/// test below).
 void expect_drapes(const std::string& mesh) {
   const float voxel = 0.5f / 128.0f;  // the default: 1/128 of the fitted 0.5 m
   const io::Scene s = scene("mesh", {"solids.0.file=" + (kMeshes / mesh).string(), "solids.0.holes=fill",

@@ -369,6 +369,21 @@ TEST_F(SceneFiles, UnknownFieldSuggestsTheClosest) {
   expect_error(write_json("metrics.json", scene), "metrics.windw", "unknown field 'windw' (did you mean 'window'?)");
 }
 
+TEST_F(SceneFiles, ClothAboveNamesAMeshSolidAndLeavesTheHeightToIt) {
+  json scene = small_scene();
+  scene["cloth"]["above"] = {{"solid", "ball"}, {"gap", 0.3}};
+  expect_error(write_json("height_twice.json", scene), "cloth.translation",
+               "its y and 'above' both give the cloth's height: leave one out");
+  scene["cloth"]["translation"] = {0, 0, 0};
+  expect_error(write_json("no_such_solid.json", scene), "cloth.above.solid",
+               "no solid is named 'ball' (the solids: sphere#0)");
+  scene["cloth"]["above"]["solid"] = "sphere#0";
+  expect_error(write_json("not_a_mesh.json", scene), "cloth.above.solid",
+               "'sphere#0' is not a triangle mesh solid: 'above' measures from a mesh's highest vertex");
+  scene["cloth"]["above"] = {{"solid", "sphere#0"}};
+  expect_error(write_json("no_gap.json", scene), "cloth.above.gap", "missing");
+}
+
 TEST_F(SceneFiles, WrongType) {
   json scene = small_scene();
   scene["time_step"] = "fast";

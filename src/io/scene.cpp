@@ -577,7 +577,7 @@ std::vector<Solid> read_solids(const Object& root, const SolidContext& context) 
 // ---- cloth ----
 
 const Names kClothFields = {"type",     "translation",        "rotation",        "total_mass", "density",
-                            "velocity", "stretch_compliance", "bend_compliance", "pins"};
+                            "velocity", "stretch_compliance", "bend_compliance", "pins",       "above"};
 const Names kGridFields = {"size", "resolution"};
 const Names kMeshFields = {"file", "scale"};
 /// make_grid indexes vertices with int; this keeps columns x rows far inside that range.
@@ -678,12 +678,28 @@ std::vector<Index> read_pins(const Object& o, const ClothMesh& mesh) {
   return pins;
 }
 
-void read_cloth(const Object& root, const std::filesystem::path& base_dir, Scene& scene) {
+/// cloth.above: the cloth's height given from the top of a mesh solid, as SCENES.md places the
+/// `mesh` scene's sheet (0.3 m above the mesh's top, whichever mesh is named).
+struct ClothAbove {
+  std::string solid;
+  float gap = 0.0f;
+  std::string path;  ///< of the field, for errors
+};
+
+std::optional<ClothAbove> read_cloth(const Object& root, const std::filesystem::path& base_dir, Scene& scene) {
   const Object o = root.member("cloth");
   const bool grid = o.choice("type", "grid", {"grid", "mesh"}, "cloth type") == "grid";
   o.allow(concat(kClothFields, grid ? kGridFields : kMeshFields), grid ? kMeshFields : kGridFields,
           grid ? "a grid cloth" : "a mesh cloth");
   const Vec3 translation = o.vec3("translation", Vec3::Zero());
+  std::optional<ClothAbove> above;
+  if (o.has("above")) {
+    const Object a = o.member("above");
+    a.allow({"solid", "gap"});
+    above = ClothAbove{a.string("solid", required), a.real("gap", required, at_least(0.0)), o.path("above")};
+    if (translation.y() != 0.0f)
+      o.check().fail(o.path("translation"), "its y and 'above' both give the cloth's height: leave one out");
+  }
   const Quat rotation = o.rotation("rotation");
   if (grid) {
     const json* solids = root.find("solids");
@@ -706,6 +722,31 @@ void read_cloth(const Object& root, const std::filesystem::path& base_dir, Scene
   scene.step.stretch_compliance = o.real("stretch_compliance", scene.step.stretch_compliance, at_least(0.0));
   scene.step.bend_compliance = o.real("bend_compliance", scene.step.bend_compliance, at_least(0.0));
   scene.pins = read_pins(o, scene.cloth);
+  return above;
+}
+
+/// Lifts the cloth so that its lowest point is `gap` above the highest vertex of the named mesh solid.
+void place_above(const Checker& check, const ClothAbove& above, Scene& scene) {
+  const auto solid = std::find_if(scene.solids.begin(), scene.solids.end(),
+                                  [&](const Solid& s) { return s.name == above.solid; });
+  if (solid == scene.solids.end()) {
+    Names names;
+    for (const Solid& s : scene.solids) names.push_back(s.name);
+    check.fail(join(above.path, "solid"), "no solid is named " + in_quotes(above.solid) +
+                                              (names.empty() ? " (the scene has no solids)"
+                                                             : " (the solids: " + listed(names) + ")"));
+  }
+  const LevelSet* mesh = std::get_if<LevelSet>(&solid->shape.geometry);
+  if (!mesh || !mesh->surface || mesh->surface->positions.empty())
+    check.fail(join(above.path, "solid"), in_quotes(above.solid) +
+                                              " is not a triangle mesh solid: 'above' measures from a mesh's highest "
+                                              "vertex; give the height by 'translation' instead");
+  float top = std::numeric_limits<float>::lowest();
+  for (const Vec3& p : mesh->surface->positions) top = std::max(top, solid->shape.transform.to_world(p).y());
+  float lowest = std::numeric_limits<float>::max();
+  for (const Vec3& p : scene.cloth.positions) lowest = std::min(lowest, p.y());
+  const float lift = top + above.gap - lowest;
+  for (Vec3& p : scene.cloth.positions) p.y() += lift;
 }
 
 // ---- the other sections ----
@@ -972,10 +1013,11 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   scene.step.damping = read_damping(root);
   scene.step.gravity = root.vec3("gravity", scene.step.gravity);
   scene.frames = read_frames(root, scene.step.dt);
-  read_cloth(root, base_dir, scene);
+  const std::optional<ClothAbove> above = read_cloth(root, base_dir, scene);
   scene.step.contact = read_contact(root);
   check_thickness(root, scene.cloth, scene.step.contact.thickness);
   scene.solids = read_solids(root, {base_dir, scene.notes});
+  if (above) place_above(root.check(), *above, scene);
   scene.metrics = read_metrics(root, scene.solids.size());
   scene.output = read_output(root);
   scene.guards = read_guards(root);
