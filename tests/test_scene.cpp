@@ -379,7 +379,7 @@ TEST_F(SceneFiles, ClothAboveNamesAMeshSolidAndLeavesTheHeightToIt) {
                "no solid is named 'ball' (the solids: sphere#0)");
   scene["cloth"]["above"]["solid"] = "sphere#0";
   expect_error(write_json("not_a_mesh.json", scene), "cloth.above.solid",
-               "'sphere#0' is not a triangle mesh solid: 'above' measures from a mesh's highest vertex");
+               "'sphere#0' has no triangles to measure from (a primitive, or a level set read from a .vdb file)");
   scene["cloth"]["above"] = {{"solid", "sphere#0"}};
   expect_error(write_json("no_gap.json", scene), "cloth.above.gap", "missing");
 }

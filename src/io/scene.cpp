@@ -739,8 +739,9 @@ void place_above(const Checker& check, const ClothAbove& above, Scene& scene) {
   const LevelSet* mesh = std::get_if<LevelSet>(&solid->shape.geometry);
   if (!mesh || !mesh->surface || mesh->surface->positions.empty())
     check.fail(join(above.path, "solid"), in_quotes(above.solid) +
-                                              " is not a triangle mesh solid: 'above' measures from a mesh's highest "
-                                              "vertex; give the height by 'translation' instead");
+                                              " has no triangles to measure from (a primitive, or a level set read "
+                                              "from a .vdb file): 'above' needs a mesh solid; give the height by "
+                                              "'translation' instead");
   float top = std::numeric_limits<float>::lowest();
   for (const Vec3& p : mesh->surface->positions) top = std::max(top, solid->shape.transform.to_world(p).y());
   float lowest = std::numeric_limits<float>::max();
