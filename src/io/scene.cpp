@@ -744,9 +744,7 @@ void place_above(const Checker& check, const ClothAbove& above, Scene& scene) {
                                               "'translation' instead");
   float top = std::numeric_limits<float>::lowest();
   for (const Vec3& p : mesh->surface->positions) top = std::max(top, solid->shape.transform.to_world(p).y());
-  float lowest = std::numeric_limits<float>::max();
-  for (const Vec3& p : scene.cloth.positions) lowest = std::min(lowest, p.y());
-  const float lift = top + above.gap - lowest;
+  const float lift = top + above.gap - bounds_of(scene.cloth.positions).lower.y();
   for (Vec3& p : scene.cloth.positions) p.y() += lift;
 }
 
