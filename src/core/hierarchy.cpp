@@ -221,7 +221,7 @@ HierarchySolver::HierarchySolver(const ClothTopology& topology, int max_levels, 
 void HierarchySolver::weigh(std::span<const float> inv_mass) {
   constexpr float pinned = std::numeric_limits<float>::infinity();
   parallel_each<Split::Even>(0, inv_mass.size(), kGrain,
-                [&](std::size_t i) { mass_[i] = inv_mass[i] > 0.0f ? 1.0f / inv_mass[i] : pinned; });
+                             [&](std::size_t i) { mass_[i] = inv_mass[i] > 0.0f ? 1.0f / inv_mass[i] : pinned; });
   for (std::size_t l = 0; l < hierarchy_.levels.size(); ++l) {
     const HierarchyLevel& L = hierarchy_.levels[l];
     parallel_each<Split::Even>(0, L.vertices.size(), kGrain, [&](std::size_t k) {
