@@ -32,6 +32,17 @@ class TempDir {
   fs::path path_;
 };
 
+/// spot.obj's vertices where the `mesh` scene's fit (0.5 m across, centred) and `placed` put them:
+/// the reference, computed apart from the scene loader, that the placement tests compare with.
+std::vector<Vec3> fitted_spot(const Transform& placed) {
+  const io::SolidMesh spot = io::read_solid_mesh(kMeshes / "spot.obj");
+  const io::Bounds b = io::bounds_of(spot.positions);
+  const float scale = 0.5f / b.size().maxCoeff();
+  std::vector<Vec3> world;
+  for (const Vec3& p : spot.positions) world.push_back(placed.to_world(scale * (p - b.center())));
+  return world;
+}
+
 float brute_force_distance(const io::SolidMesh& mesh, const Vec3& q) {
   float best = std::numeric_limits<float>::max();
   Vec3 bary;
@@ -190,12 +201,7 @@ TEST(LevelSet, SheetStartsAboveTheTopOfWhicheverMeshIsNamed) {
   const io::Scene s = io::load_scene(fs::path(DRAPE_SOURCE_DIR) / "scenes/mesh.json",
                                      {"solids.0.file=" + (kMeshes / "spot.obj").string(), "solids.0.voxel=0.01",
                                       "solids.0.rotation={\"axis\": [0, 0, 1], \"degrees\": 90}"});
-  const io::SolidMesh spot = io::read_solid_mesh(kMeshes / "spot.obj");
-  const io::Bounds b = io::bounds_of(spot.positions);
-  const float scale = 0.5f / b.size().maxCoeff();
-  const Transform& placed = s.solids.at(0).shape.transform;
-  float top = std::numeric_limits<float>::lowest();
-  for (const Vec3& p : spot.positions) top = std::max(top, placed.to_world(scale * (p - b.center())).y());
+  const float top = io::bounds_of(fitted_spot(s.solids.at(0).shape.transform)).upper.y();
   // Lying on its side spot stands 0.27 m tall, not the 0.5 m of its longest side.
   EXPECT_NEAR(top, 0.2745f, 1e-3f);
   for (const Vec3& x : s.cloth.positions) ASSERT_NEAR(x.y(), top + 0.3f, 1e-5f) << "a flat sheet 0.3 m above the top";
@@ -211,14 +217,7 @@ TEST(LevelSet, MeshSolidFitsAndRestsOnTheGround) {
   EXPECT_NE(s.notes[0].find("5856 triangles, closed"), std::string::npos) << s.notes[0];
   const Shape& shape = s.solids[0].shape;
   // Resting on y = 0: just above the ground is outside, just below the lowest point is not inside.
-  float lowest = std::numeric_limits<float>::max();
-  const io::SolidMesh spot = io::read_solid_mesh(kMeshes / "spot.obj");
-  const io::Bounds b = io::bounds_of(spot.positions);
-  const float scale = 0.5f / b.size().maxCoeff();
-  for (const Vec3& p : spot.positions) lowest = std::min(lowest, shape.transform.to_world(scale * (p - b.center())).y());
-  EXPECT_NEAR(lowest, 0.0f, 1e-5f);
-  for (const Vec3& p : spot.positions) {
-    const Vec3 world = shape.transform.to_world(scale * (p - b.center()));
-    ASSERT_NEAR(shape.phi(world), 0.0f, 0.01f);
-  }
+  const std::vector<Vec3> spot = fitted_spot(shape.transform);
+  EXPECT_NEAR(io::bounds_of(spot).lower.y(), 0.0f, 1e-5f);
+  for (const Vec3& world : spot) ASSERT_NEAR(shape.phi(world), 0.0f, 0.01f);
 }

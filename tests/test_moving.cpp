@@ -165,7 +165,7 @@ namespace {
 
 /// A sheet dropped over a mesh of ../shared/meshes in the `mesh` scene (0.3 m above its top),
 /// coarsened and cut to the landing (it lands at about 0.25 s) to keep the suite quick. Not issue
-/// 4's whole target: on the full scene (32 x 32, 3 s) `proposed` ends 21 mm inside the bunny, five
+/// 4's whole target: on the full scene (32 x 32, 3 s) `proposed` ends 18 mm inside the bunny, over four
 /// voxels, as the stretch pulls the wrapped sheet in (docs/contact.md); `stable` holds it out (the
 /// test below).
 void expect_drapes(const std::string& mesh) {
