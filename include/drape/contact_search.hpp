@@ -8,7 +8,7 @@
 // deepest point of the element in the solid,
 //   closed form where the solid has one (plane: lowest corner; sphere: closest point to the centre),
 //   projected gradient descent x_{i+1} = P(x_i - alpha grad phi(x_i)) otherwise.
-// The descent never increases phi: a step that would is halved (backtracking) until it does not,
+// The descent never increases phi: a step that would is shortened (backtracking) until it does not,
 // since with alpha = 1 m the plain step overshoots on solids smaller than about a metre.
 #include <drape/cloth.hpp>
 #include <drape/sdf.hpp>
