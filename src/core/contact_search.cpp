@@ -223,7 +223,8 @@ template <class S, class E, class CornerSample>
     }
     auto stalled = [&] { return !improved || (next.point - best.point).norm() < settings.descent_tolerance; };
     for (; stalled() && size < bundle.size(); ++size) {
-      bundle[size] = element.tangential(shape.sample(last_tried).grad);
+      // A line search that tried nothing left last_tried at the point, whose field is known.
+      bundle[size] = element.tangential(last_tried == best.point ? best.sdf.grad : shape.sample(last_tried).grad);
       // The gradient just across much the same as the last one: no ridge there, nothing new to try
       // (the common case at a minimum, where this would only repeat the search that failed).
       const Vec3& before = bundle[size - 1];
