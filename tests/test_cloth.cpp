@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <numeric>
 #include <set>
 
@@ -59,6 +60,21 @@ TEST(Topology, EdgesBendingAndColours) {
     EXPECT_NEAR(c.rest, (m.positions[c.a] - m.positions[c.b]).norm(), 1e-6f);
   EXPECT_EQ(t.vertex_faces.entries.size(), 3 * t.triangles.size());
   EXPECT_EQ(t.vertex_edges.entries.size(), 2 * t.edges.size());
+  // Each edge's triangles hold both its ends; only the 4 (n - 1) border edges have one.
+  ASSERT_EQ(t.edge_faces.size(), t.edges.size());
+  std::size_t border = 0;
+  for (std::size_t e = 0; e < t.edges.size(); ++e) {
+    for (const Index f : t.edge_faces[e]) {
+      if (f == ClothTopology::kNoFace) {
+        ++border;
+        continue;
+      }
+      const Triangle& tri = t.triangles.at(f);
+      for (const Index end : t.edges[e]) EXPECT_NE(std::find(tri.begin(), tri.end(), end), tri.end()) << "edge " << e;
+    }
+    EXPECT_NE(t.edge_faces[e][0], t.edge_faces[e][1]) << "edge " << e;
+  }
+  EXPECT_EQ(border, 4 * (n - 1));
   const float centre_distance = (m.positions[t.center_vertex] - t.rest_center).norm();
   for (const Vec3& x : m.positions) EXPECT_GE((x - t.rest_center).norm(), centre_distance);
 }

@@ -180,6 +180,42 @@ TEST(FindContacts, CullingKeepsEveryContact) {
   }
 }
 
+// Where the deepest points have a closed form, an edge is searched only where both of its faces
+// are in contact (it lies in each, so it is no deeper than either). A sheet pressed 2 cm into the
+// sphere's top: every edge in contact is still found with its own deepest point, and the edges
+// around the contact, close enough that their bounding spheres keep them, are culled unsearched.
+TEST(FindContacts, EdgesOfFacesOutOfContactAreCulled) {
+  GridSpec spec;
+  spec.columns = spec.rows = 24;
+  spec.center = Vec3(0.0f, 0.23f, 0.0f);
+  const ClothMesh mesh = make_grid(spec);
+  const ClothTopology topo = build_topology(mesh);
+  std::vector<Solid> solids{{"ball", Shape{Sphere{0.25f}, {}}, 0.0f}};
+  const ContactSettings settings;
+  ContactSet set;
+  SearchStats stats;
+  find_contacts(topo, mesh.positions, solids, settings, set, stats);
+  int found = 0, culled_by_faces = 0;
+  for (std::size_t e = 0; e < topo.edges.size(); ++e) {
+    const Edge& ed = topo.edges[e];
+    const SurfacePoint p = deepest_point_on_segment(solids[0].shape, mesh.positions[ed[0]], mesh.positions[ed[1]], settings);
+    const float depth = settings.thickness - p.sdf.phi;
+    if (set.edges.found(e)) {
+      ++found;
+      EXPECT_EQ(set.edges.contacts[e].depth, depth) << "edge " << e;
+      continue;
+    }
+    // Not found: out of contact, but for rounding where a face's deepest point lies on the edge.
+    EXPECT_LE(depth, 1e-7f) << "edge " << e << " in contact, state " << static_cast<int>(set.edges.state[e]);
+    const float phi_a = solids[0].shape.phi(mesh.positions[ed[0]]), phi_b = solids[0].shape.phi(mesh.positions[ed[1]]);
+    const float length = (mesh.positions[ed[0]] - mesh.positions[ed[1]]).norm();
+    const bool spheres_cull = phi_a + phi_b - 2.0f * settings.thickness > length;
+    culled_by_faces += set.edges.state[e] == SlotState::Culled && !spheres_cull;
+  }
+  EXPECT_GT(found, 40) << "the pressed sheet must hold edge contacts";  // 63 when written
+  EXPECT_GT(culled_by_faces, 20) << "edges beside the contact, left by their bounding spheres, culled by their faces";  // 58
+}
+
 // find_contacts takes the sphere's closed form four faces or edges at a time, and samples the
 // vertices four at a time (src/core/lanes.hpp): each must be the scalar code's result to the bit,
 // in every case of the projection (the centre nearest a corner, an edge or the interior,

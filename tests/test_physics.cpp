@@ -230,16 +230,19 @@ TEST(Stable, NoWorseThanProposedWhereProposedRests) {
 
 // Work on the stable response must not change the paper's two: their sphere metrics are pinned
 // (relative 1e-5, for compilers that round differently). The values were taken before `stable`
-// existed and re-taken once since, when the Speed work changed the rounding of the distance
-// projection, the SDF normals and the velocity split (one division where there were several): the
-// run is chaotic, so a last-bit change moves these maxima and means by a few per cent.
+// existed and re-taken twice since: when the Speed work changed the rounding of the distance
+// projection, the SDF normals and the velocity split (one division where there were several), and
+// when the search stopped searching the edges of faces out of contact (the rare edge that rounds
+// a nanometre inside where its face rounds outside is gone, and with it one contribution to its
+// corners' averages): the run is chaotic, so a last-bit change moves these maxima and means by a
+// few per cent.
 TEST(Stable, BaselineAndProposedUnchanged) {
   struct Expected {
     const char* method;
     float jitter_rms, max_penetration, max_strain, normal_std;
   };
-  for (const Expected& e : {Expected{"baseline", 0.00010917128f, 0.001097396f, 0.15857697f, 0.00060794916f},
-                            Expected{"proposed", 6.31973e-05f, 0.00019742548f, 0.14202344f, 0.0006768488f}}) {
+  for (const Expected& e : {Expected{"baseline", 0.00011537158f, 0.001097396f, 0.15857697f, 0.00060543953f},
+                            Expected{"proposed", 6.319783e-05f, 0.00019742548f, 0.14202344f, 0.0006768492f}}) {
     const MetricsSummary& m = run("sphere", e.method).metrics;
     EXPECT_NEAR(*m.jitter_rms, e.jitter_rms, 1e-5f * e.jitter_rms) << e.method;
     EXPECT_NEAR(m.max_penetration, e.max_penetration, 1e-5f * e.max_penetration) << e.method;

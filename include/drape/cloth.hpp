@@ -68,6 +68,10 @@ struct ClothTopology {
   std::vector<Triangle> triangles;
   std::vector<Edge> edges;  ///< unique undirected mesh edges
   std::vector<float> edge_rest;  ///< rest length of each edge
+  /// The triangles of each edge: two inside the mesh; on its border the second is kNoFace (of a
+  /// non-manifold edge, the first two).
+  std::vector<std::array<Index, 2>> edge_faces;
+  static constexpr Index kNoFace = ~Index{0};
   ConstraintGroup stretch;  ///< one distance constraint per mesh edge
   /// Bending as cross-edge distance: for two triangles sharing an edge, a soft distance constraint
   /// between the two vertices opposite that edge (as in Ten Minute Physics and Mueller et al. 2007).

@@ -8,6 +8,8 @@
 // deepest point of the element in the solid,
 //   closed form where the solid has one (plane: lowest corner; sphere: closest point to the centre),
 //   projected gradient descent x_{i+1} = P(x_i - alpha grad phi(x_i)) otherwise.
+// Faces are searched before edges: with a closed form, an edge of a face out of contact is culled
+// too (it is part of that face, so no deeper than the face's deepest point).
 // The descent never increases phi: a step that would is shortened (backtracking) until it does not,
 // since with alpha = 1 m the plain step overshoots on solids smaller than about a metre.
 #include <drape/cloth.hpp>
@@ -67,7 +69,7 @@ struct Contact {
 
 /// What the search did with one element and one solid.
 enum class SlotState : std::uint8_t {
-  Culled,    ///< rejected by its bounding spheres, without a deepest point
+  Culled,    ///< rejected without a deepest point: by its bounding spheres, or (an edge) by its faces
   Searched,  ///< deepest point computed, not in contact (a vertex: beyond thickness + vertex_margin)
   Found,     ///< in contact (a vertex: within thickness + vertex_margin): its Contact is written
 };
@@ -105,7 +107,7 @@ struct ContactSet {
 
 struct SearchStats {
   std::size_t elements = 0;    ///< element-solid pairs considered
-  std::size_t culled = 0;      ///< rejected by the bounding spheres
+  std::size_t culled = 0;      ///< rejected without a search (SlotState::Culled)
   std::size_t searched = 0;    ///< deepest point computed
   std::size_t in_contact = 0;  ///< with phi(p) < thickness
   std::size_t descent_iterations = 0;  ///< summed over searched elements

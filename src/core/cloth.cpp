@@ -114,16 +114,19 @@ ClothTopology build_topology(const ClothMesh& mesh) {
   std::unordered_map<std::uint64_t, EdgeUse> edge_uses;
   edge_uses.reserve(mesh.triangles.size() * 2);
   std::vector<DistanceConstraint> stretch, bending;
-  for (const Triangle& t : mesh.triangles) {
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const Triangle& t = mesh.triangles[f];
     for (int k = 0; k < 3; ++k) {
       const Index a = t[k], b = t[(k + 1) % 3], opposite = t[(k + 2) % 3];
       auto [it, inserted] = edge_uses.try_emplace(edge_key(a, b), EdgeUse{static_cast<Index>(topo.edges.size()), opposite});
       if (inserted) {
         topo.edges.push_back({std::min(a, b), std::max(a, b)});
         topo.edge_rest.push_back((x[a] - x[b]).norm());
+        topo.edge_faces.push_back({static_cast<Index>(f), ClothTopology::kNoFace});
         stretch.push_back({a, b, topo.edge_rest.back()});
       } else if (!it->second.shared) {
         it->second.shared = true;
+        topo.edge_faces[it->second.edge][1] = static_cast<Index>(f);
         const Index o = it->second.opposite;
         bending.push_back({o, opposite, (x[o] - x[opposite]).norm()});
       }

@@ -352,7 +352,7 @@ void sample_vertices(const S& shape, std::span<const Vec3> x, std::span<float> p
 
 /// The sphere's closed form over faces or edges (K corners): each element culled as
 /// search_element culls it, then the deepest points of those left four at a time (SphereLanes).
-/// beyond(element) is the culling test, touch(element) marks a found element's corners.
+/// beyond(e) is the culling test of element e, touch(element) marks a found element's corners.
 template <std::size_t K, class Beyond, class Touch>
 void search_on_sphere(const SphereLanes& sphere, std::span<const std::array<Index, K>> elements,
                       std::span<const Vec3> x, float thickness, Beyond&& beyond, Touch&& touch, SlotState* state,
@@ -364,7 +364,7 @@ void search_on_sphere(const SphereLanes& sphere, std::span<const std::array<Inde
       const std::size_t end = std::min(range.end(), begin + left.size());
       std::size_t n = 0;
       for (std::size_t e = begin; e != end; ++e) {  // no branch: the culled ones are overwritten
-        const bool is_culled = beyond(elements[e]);
+        const bool is_culled = beyond(e);
         state[e] = SlotState::Culled;
         left[n] = static_cast<Index>(e);
         n += !is_culled;
@@ -470,10 +470,25 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
       Contact* edges = out.edges.contacts.data() + s * ne;
       auto face_of = [&](const Triangle& t) { return TriangleElement{x[t[0]], x[t[1]], x[t[2]]}; };
       auto edge_of = [&](const Edge& e) { return SegmentElement{x[e[0]], x[e[1]]}; };
-      auto face_beyond = [&](const Triangle& t) {
+      auto face_beyond = [&](std::size_t f) {
+        const Triangle& t = topology.triangles[f];
         return face_of(t).beyond(settings.thickness, phi[t[0]], phi[t[1]], phi[t[2]]);
       };
-      auto edge_beyond = [&](const Edge& e) { return edge_of(e).beyond(settings.thickness, phi[e[0]], phi[e[1]]); };
+      // An edge is part of each of its triangles, so it lies no deeper than the shallowest: where
+      // the deepest points are exact (a closed form), an edge whose triangle is not in contact is
+      // not either, and is culled without a search. A descent finds a local minimum only, so
+      // there the edge is searched as its bounding spheres decide.
+      const bool faces_bound_edges = nf > 0 && settings.closed_form && has_closed_form<S>;
+      auto edge_beyond = [&](std::size_t e) {
+        const Edge& ed = topology.edges[e];
+        if (faces_bound_edges) {
+          const auto& [first, second] = topology.edge_faces[e];
+          if (face_state[first] != SlotState::Found ||
+              (second != ClothTopology::kNoFace && face_state[second] != SlotState::Found))
+            return true;
+        }
+        return edge_of(ed).beyond(settings.thickness, phi[ed[0]], phi[ed[1]]);
+      };
       auto touch_face = [&](const Triangle& t) { touch(t[0], t[1], t[2]); };
       auto touch_edge = [&](const Edge& e) { touch(e[0], e[1]); };
       if constexpr (std::is_same_v<S, TypedShape<Sphere>>) {
@@ -488,14 +503,14 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
       }
       parallel_elements(nf, [&](std::size_t f) {
         const Triangle& t = topology.triangles[f];
-        const ElementResult r = search_element(shape, face_of(t), face_beyond(t), settings, corner_of(t), faces[f]);
+        const ElementResult r = search_element(shape, face_of(t), face_beyond(f), settings, corner_of(t), faces[f]);
         face_state[f] = r.state;
         if (r.state == SlotState::Found) touch_face(t);
         return r;
       }, totals);
       parallel_elements(ne, [&](std::size_t e) {
         const Edge& ed = topology.edges[e];
-        const ElementResult r = search_element(shape, edge_of(ed), edge_beyond(ed), settings, corner_of(ed), edges[e]);
+        const ElementResult r = search_element(shape, edge_of(ed), edge_beyond(e), settings, corner_of(ed), edges[e]);
         edge_state[e] = r.state;
         if (r.state == SlotState::Found) touch_edge(ed);
         return r;
