@@ -161,22 +161,37 @@ TEST(FindContacts, FaceContactWithAllCornersOutside) {
   for (std::size_t i = 0; i < set.vertices.size(); ++i) EXPECT_EQ(set.vertices.active(i), nullptr);
 }
 
-TEST(FindContacts, CullingKeepsEveryContact) {
-  GridSpec spec;
-  spec.columns = spec.rows = 24;
-  spec.center = Vec3(0.0f, 0.26f, 0.0f);
-  const ClothMesh mesh = make_grid(spec);
-  const ClothTopology topo = build_topology(mesh);
+namespace {
+
+/// A flat 1 m sheet of 24 x 24 vertices centred at height y over a 0.25 m sphere at the origin,
+/// and one search of it with the default settings.
+struct SearchedSheet {
+  ClothMesh mesh;
+  ClothTopology topo;
   std::vector<Solid> solids{{"ball", Shape{Sphere{0.25f}, {}}, 0.0f}};
+  ContactSettings settings;
   ContactSet set;
   SearchStats stats;
-  find_contacts(topo, mesh.positions, solids, ContactSettings{}, set, stats);
-  EXPECT_GT(stats.culled, stats.elements / 2) << "most of a 1 m sheet is far from a 0.25 m sphere";
-  for (std::size_t f = 0; f < topo.triangles.size(); ++f) {
-    const Triangle& t = topo.triangles[f];
-    const SurfacePoint p = deepest_point_on_triangle(solids[0].shape, mesh.positions[t[0]], mesh.positions[t[1]],
-                                                     mesh.positions[t[2]], ContactSettings{});
-    EXPECT_EQ(set.faces.active(f) != nullptr, p.sdf.phi < 0.002f) << "face " << f;
+  explicit SearchedSheet(float y) {
+    GridSpec spec;
+    spec.columns = spec.rows = 24;
+    spec.center = Vec3(0.0f, y, 0.0f);
+    mesh = make_grid(spec);
+    topo = build_topology(mesh);
+    find_contacts(topo, mesh.positions, solids, settings, set, stats);
+  }
+};
+
+}  // namespace
+
+TEST(FindContacts, CullingKeepsEveryContact) {
+  const SearchedSheet s(0.26f);
+  EXPECT_GT(s.stats.culled, s.stats.elements / 2) << "most of a 1 m sheet is far from a 0.25 m sphere";
+  for (std::size_t f = 0; f < s.topo.triangles.size(); ++f) {
+    const Triangle& t = s.topo.triangles[f];
+    const SurfacePoint p = deepest_point_on_triangle(s.solids[0].shape, s.mesh.positions[t[0]],
+                                                     s.mesh.positions[t[1]], s.mesh.positions[t[2]], s.settings);
+    EXPECT_EQ(s.set.faces.active(f) != nullptr, p.sdf.phi < s.settings.thickness) << "face " << f;
   }
 }
 
@@ -185,35 +200,28 @@ TEST(FindContacts, CullingKeepsEveryContact) {
 // sphere's top: every edge in contact is still found with its own deepest point, and the edges
 // around the contact, close enough that their bounding spheres keep them, are culled unsearched.
 TEST(FindContacts, EdgesOfFacesOutOfContactAreCulled) {
-  GridSpec spec;
-  spec.columns = spec.rows = 24;
-  spec.center = Vec3(0.0f, 0.23f, 0.0f);
-  const ClothMesh mesh = make_grid(spec);
-  const ClothTopology topo = build_topology(mesh);
-  std::vector<Solid> solids{{"ball", Shape{Sphere{0.25f}, {}}, 0.0f}};
-  const ContactSettings settings;
-  ContactSet set;
-  SearchStats stats;
-  find_contacts(topo, mesh.positions, solids, settings, set, stats);
+  const SearchedSheet s(0.23f);
+  const std::vector<Vec3>& x = s.mesh.positions;
+  const Shape& ball = s.solids[0].shape;
   int found = 0, culled_by_faces = 0;
-  for (std::size_t e = 0; e < topo.edges.size(); ++e) {
-    const Edge& ed = topo.edges[e];
-    const SurfacePoint p = deepest_point_on_segment(solids[0].shape, mesh.positions[ed[0]], mesh.positions[ed[1]], settings);
-    const float depth = settings.thickness - p.sdf.phi;
-    if (set.edges.found(e)) {
+  for (std::size_t e = 0; e < s.topo.edges.size(); ++e) {
+    const Edge& ed = s.topo.edges[e];
+    const SurfacePoint p = deepest_point_on_segment(ball, x[ed[0]], x[ed[1]], s.settings);
+    const float depth = s.settings.thickness - p.sdf.phi;
+    if (s.set.edges.found(e)) {
       ++found;
-      EXPECT_EQ(set.edges.contacts[e].depth, depth) << "edge " << e;
+      EXPECT_EQ(s.set.edges.contacts[e].depth, depth) << "edge " << e;
       continue;
     }
     // Not found: out of contact, but for rounding where a face's deepest point lies on the edge.
-    EXPECT_LE(depth, 1e-7f) << "edge " << e << " in contact, state " << static_cast<int>(set.edges.state[e]);
-    const float phi_a = solids[0].shape.phi(mesh.positions[ed[0]]), phi_b = solids[0].shape.phi(mesh.positions[ed[1]]);
-    const float length = (mesh.positions[ed[0]] - mesh.positions[ed[1]]).norm();
-    const bool spheres_cull = phi_a + phi_b - 2.0f * settings.thickness > length;
-    culled_by_faces += set.edges.state[e] == SlotState::Culled && !spheres_cull;
+    EXPECT_LE(depth, 1e-7f) << "edge " << e << " in contact, state " << static_cast<int>(s.set.edges.state[e]);
+    const bool spheres_cull =
+        ball.phi(x[ed[0]]) + ball.phi(x[ed[1]]) - 2.0f * s.settings.thickness > (x[ed[0]] - x[ed[1]]).norm();
+    culled_by_faces += s.set.edges.state[e] == SlotState::Culled && !spheres_cull;
   }
   EXPECT_GT(found, 40) << "the pressed sheet must hold edge contacts";  // 63 when written
-  EXPECT_GT(culled_by_faces, 20) << "edges beside the contact, left by their bounding spheres, culled by their faces";  // 58
+  EXPECT_GT(culled_by_faces, 20)  // 58 when written
+      << "edges beside the contact, left by their bounding spheres, culled by their faces";
 }
 
 // find_contacts takes the sphere's closed form four faces or edges at a time, and samples the
