@@ -4,6 +4,8 @@
 #include <drape/bullet/bullet_cloth.hpp>
 #include <drape/io/scene.hpp>
 
+#include "test_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -18,10 +20,8 @@ using namespace drape;
 
 namespace {
 
-const std::string kScenes = std::string(DRAPE_SOURCE_DIR) + "/scenes/";
-
 io::Scene scene(const std::string& name, std::vector<std::string> overrides) {
-  return io::load_scene(kScenes + name + ".json", overrides);
+  return io::load_scene(drape_test::kScenes + name + ".json", overrides);
 }
 
 void run_for(bullet::BulletCloth& cloth, const io::Scene& s, double seconds) {
@@ -194,7 +194,9 @@ TEST(BulletCloth, RefusesWhatBulletCannotBeGivenNamingTheSolid) {
       "plane", {R"(solids=[{"type":"torus","name":"ring","major_radius":0.3,"minor_radius":0.1}])"}));
   EXPECT_NE(torus.find("'ring'"), std::string::npos) << torus;
   EXPECT_NE(torus.find("torus"), std::string::npos) << torus;
-  const std::string mesh = refusal(scene("mesh", {"cloth.resolution=4"}));  // the torus knot the build writes
+  std::vector<std::string> knot = drape_test::overrides_for_this_build("mesh");  // the torus knot the build writes
+  knot.push_back("cloth.resolution=4");
+  const std::string mesh = refusal(scene("mesh", knot));
   EXPECT_NE(mesh.find("'mesh'"), std::string::npos) << mesh;
   EXPECT_NE(mesh.find("triangle meshes"), std::string::npos) << mesh;
   const std::string moving = refusal(scene("turntable", {}));

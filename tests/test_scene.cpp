@@ -94,7 +94,8 @@ TEST(ShippedScenes, EveryOneLoads) {
   for (const auto& entry : fs::directory_iterator(kScenes)) {
     if (entry.path().extension() != ".json") continue;
     SCOPED_TRACE(entry.path().string());
-    const Scene scene = load_scene(entry.path());
+    const std::vector<std::string> overrides = drape_test::overrides_for_this_build(entry.path().stem().string());
+    const Scene scene = load_scene(entry.path(), overrides);
     names.insert(scene.name);
     EXPECT_EQ(scene.name, entry.path().stem().string());
     EXPECT_FALSE(scene.description.empty());
@@ -104,7 +105,9 @@ TEST(ShippedScenes, EveryOneLoads) {
     EXPECT_FLOAT_EQ(scene.step.dt, 0.01f);
     EXPECT_EQ(scene.step.substeps, 5);
     EXPECT_FALSE(scene.solids.empty());
-    EXPECT_EQ(scene.document, read_json(entry.path()));
+    json shipped = read_json(entry.path());
+    for (const std::string& o : overrides) drape::io::apply_override(shipped, o, "--set " + o);
+    EXPECT_EQ(scene.document, shipped);
   }
   const std::set<std::string> expected = {"default", "incline", "incline_friction", "plane", "sphere", "table"};
   EXPECT_TRUE(std::includes(names.begin(), names.end(), expected.begin(), expected.end()));

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace drape_test {
 
@@ -38,6 +39,17 @@ inline Result run_drape(const std::string& args) { return run_drape_env("", args
 
 /// The shipped scenes, with a trailing slash.
 inline const std::string kScenes = std::string(DRAPE_SOURCE_DIR) + "/scenes/";
+
+/// The overrides that load a shipped scene in the build under test: scenes/mesh.json names the
+/// torus knot the release build writes (build/release/meshes), and every other build (the
+/// sanitizers') writes its own, which the scene then loads instead.
+inline std::vector<std::string> overrides_for_this_build(const std::string& scene_name) {
+  namespace fs = std::filesystem;
+  const bool release = fs::weakly_canonical(fs::path(DRAPE_SOURCE_DIR) / "build/release") ==
+                       fs::weakly_canonical(DRAPE_BINARY_DIR);
+  if (scene_name != "mesh" || release) return {};
+  return {"solids.0.file=" DRAPE_BINARY_DIR "/meshes/torus_knot.obj"};
+}
 
 /// A fixture with a fresh folder under the system temp directory (named after the process and the
 /// test, so parallel ctest runs never share one), removed after the test.
