@@ -5,6 +5,8 @@
 #include <drape/level_set.hpp>
 #include <drape/stepper.hpp>
 
+#include "test_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -200,7 +202,7 @@ TEST(MeshScene, StableHoldsTheSheetOutsideTheBunnyAndSpotWhereProposedSinksIn) {
 }
 
 TEST(MeshScene, ShippedTorusKnotScene) {
-  const io::Scene s = scene("mesh", {"solids.0.file=" DRAPE_BINARY_DIR "/meshes/torus_knot.obj", "duration=0.6"});
+  const io::Scene s = scene("mesh", {drape_test::kThisBuildsKnot, "duration=0.6"});
   ASSERT_TRUE(std::holds_alternative<LevelSet>(s.solids[0].shape.geometry));
   EXPECT_NE(s.notes.at(0).find("12288 triangles, closed"), std::string::npos) << s.notes[0];
   const io::RunResult r = io::run_scene(s, {});

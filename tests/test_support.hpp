@@ -40,15 +40,19 @@ inline Result run_drape(const std::string& args) { return run_drape_env("", args
 /// The shipped scenes, with a trailing slash.
 inline const std::string kScenes = std::string(DRAPE_SOURCE_DIR) + "/scenes/";
 
+/// The override that gives scenes/mesh.json the torus knot the build under test writes (each
+/// build writes its own, into its meshes/ folder).
+inline const std::string kThisBuildsKnot = "solids.0.file=" DRAPE_BINARY_DIR "/meshes/torus_knot.obj";
+
 /// The overrides that load a shipped scene in the build under test: scenes/mesh.json names the
 /// torus knot the release build writes (build/release/meshes), and every other build (the
-/// sanitizers') writes its own, which the scene then loads instead.
+/// sanitizers') loads its own instead.
 inline std::vector<std::string> overrides_for_this_build(const std::string& scene_name) {
   namespace fs = std::filesystem;
   const bool release = fs::weakly_canonical(fs::path(DRAPE_SOURCE_DIR) / "build/release") ==
                        fs::weakly_canonical(DRAPE_BINARY_DIR);
   if (scene_name != "mesh" || release) return {};
-  return {"solids.0.file=" DRAPE_BINARY_DIR "/meshes/torus_knot.obj"};
+  return {kThisBuildsKnot};
 }
 
 /// A fixture with a fresh folder under the system temp directory (named after the process and the

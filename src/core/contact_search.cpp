@@ -174,8 +174,8 @@ template <class S, class E, class CornerSample>
   // finding that out, and each step is a quarter of the one before: seven samples for the span
   // where halving took fourteen. Against brute force over 900 cloth-sized triangles each, the
   // deepest phi found is at most 29 um too high on a box's ridges and 15 um on a cylinder's
-  // (halving down to 1e-4: 9 and 5 um), 0.3 um on the smooth solids; the bunny's search at N = 32
-  // takes 35-40% less time.
+  // (halving down to 1e-4: 9 and 5 um), under 0.4 um on the smooth solids; the bunny's search at
+  // N = 32 takes about 30% less time (docs/performance.md).
   constexpr float step_ratio = 0.25f;
   const float longest_move = 2.0f * element.extent();
   const float shortest_move = std::max(settings.descent_tolerance, 3e-4f * element.extent());
