@@ -29,6 +29,7 @@ endfunction()
 
 drape_test(test_sdf test_sdf.cpp)
 drape_test(test_cloth test_cloth.cpp)
+drape_test(test_parallel test_parallel.cpp)
 drape_test(test_contact_search test_contact_search.cpp)
 drape_test(test_contact_projection test_contact_projection.cpp)
 drape_test(test_damping test_damping.cpp)

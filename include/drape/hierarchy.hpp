@@ -27,8 +27,10 @@
 // nothing; each colour is projected in parallel and every other loop writes disjoint entries, so the
 // result is the same for any thread count.
 #include <drape/cloth.hpp>
+#include <drape/parallel.hpp>
 
 #include <array>
+#include <cstdint>
 #include <span>
 #include <utility>
 #include <vector>
@@ -92,6 +94,13 @@ class HierarchySolver {
   void weigh(std::span<const float> inv_mass);
   std::vector<float> w_;                      ///< inverse masses of the level being projected, by fine vertex
   std::vector<Vec3> start_;                   ///< p at the start of the solve, by fine vertex
+  /// The solve's loops in order, each a phase of parallel_phases (its elements independent).
+  struct Phase {
+    enum class Kind : std::uint8_t { Start, Weights, Sides, Cells, Prolong } kind;
+    std::uint32_t level, colour;
+  };
+  std::vector<Phase> plan_;
+  std::vector<PhaseCounters> counters_;
 };
 
 }  // namespace drape

@@ -9,9 +9,18 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 #include <tbb/partitioner.h>
+#include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cstddef>
+#include <cstdint>
+#include <span>
+#include <thread>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace drape {
 
@@ -64,6 +73,73 @@ T parallel_deterministic_fold(std::size_t begin, std::size_t end, std::size_t gr
   const ChunkRange all(begin, end, grain);
   if (!all.is_divisible()) return all.empty() ? identity : body(all, identity);
   return tbb::parallel_deterministic_reduce(all, identity, body, join);
+}
+
+/// The threads a loop may use now: the arena's, within the global thread limit.
+inline std::size_t threads_allowed() {
+  return std::min<std::size_t>(static_cast<std::size_t>(tbb::this_task_arena::max_concurrency()),
+                               tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+}
+
+/// What parallel_phases counts for one phase: its pieces claimed (a bit each) and finished.
+struct PhaseCounters {
+  alignas(64) std::atomic<std::uint64_t> claimed{0};
+  std::atomic<std::uint32_t> done{0};
+};
+
+/// run(k, ChunkRange) over phases k = 0 .. counters.size() - 1 in order, each phase's range
+/// (range_of(k), a ChunkRange) cut into one piece per thread: piece j of every phase goes to the
+/// same thread while all take part (each meets its own vertices again, in its own cache), and a
+/// phase begins only once every piece of the one before it is done. For phases whose elements are
+/// independent of each other and depend on the phase before (a group's colours): the threads
+/// enter the scheduler once for all phases and wait for each other with an atomic counter per
+/// phase, where a parallel_chunks per phase costs a wake-up and a join each.
+/// Never waits on a thread that has not started: a thread claims each piece it finds unclaimed,
+/// its own first, so one thread alone runs them all. Pieces hold at least `grain` elements.
+template <class RangeOf, class Run>
+void parallel_phases(std::span<PhaseCounters> counters, std::size_t grain, RangeOf&& range_of, Run&& run) {
+  const std::size_t team = std::min<std::size_t>(threads_allowed(), 64);
+  const std::size_t phases = counters.size();
+  if (team <= 1) {
+    for (std::size_t k = 0; k < phases; ++k) {
+      const ChunkRange r = range_of(k);
+      if (!r.empty()) run(k, r);
+    }
+    return;
+  }
+  auto pieces_of = [&](const ChunkRange& r) {
+    return std::clamp<std::size_t>(r.size() / std::max<std::size_t>(grain, 1), 1, team);
+  };
+  for (PhaseCounters& c : counters) {
+    c.claimed.store(0, std::memory_order_relaxed);
+    c.done.store(0, std::memory_order_relaxed);
+  }
+  auto take_part = [&](std::size_t own) {
+    for (std::size_t k = 0; k < phases; ++k) {
+      if (k > 0) {
+        const std::uint32_t before = static_cast<std::uint32_t>(pieces_of(range_of(k - 1)));
+        for (int spins = 0; counters[k - 1].done.load(std::memory_order_acquire) < before; ++spins) {
+#if defined(__SSE2__)
+          _mm_pause();
+#endif
+          if (spins > 4096) std::this_thread::yield();  // the other thread was descheduled
+        }
+      }
+      const ChunkRange r = range_of(k);
+      const std::size_t pieces = pieces_of(r);
+      for (std::size_t q = 0; q < pieces; ++q) {
+        const std::size_t j = (own + q) % pieces;
+        const std::uint64_t bit = std::uint64_t{1} << j;
+        if (counters[k].claimed.fetch_or(bit, std::memory_order_relaxed) & bit) continue;
+        const std::size_t begin = r.begin() + r.size() * j / pieces, end = r.begin() + r.size() * (j + 1) / pieces;
+        if (begin != end) run(k, ChunkRange(begin, end, grain));
+        counters[k].done.fetch_add(1, std::memory_order_release);
+      }
+    }
+  };
+  tbb::parallel_for(std::size_t{0}, team, std::size_t{1}, [&](std::size_t) {
+    take_part(static_cast<std::size_t>(tbb::this_task_arena::current_thread_index()) % team);
+  }, tbb::simple_partitioner());
 }
 
 /// Runs work with the calling thread as its only worker: the loops inside run as under a

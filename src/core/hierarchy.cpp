@@ -216,6 +216,23 @@ HierarchySolver::HierarchySolver(const ClothTopology& topology, int max_levels, 
   mass_.assign(topology.vertex_count, 0.0f);
   w_.assign(topology.vertex_count, 0.0f);
   start_.assign(topology.vertex_count, Vec3::Zero());
+  // The solve, coarsest level first: the start positions once, then per level its weights, its
+  // sides and cells colour by colour `iterations` times, and the prolongation to the finer level.
+  using Kind = Phase::Kind;
+  plan_.push_back({Kind::Start, 0, 0});
+  for (std::size_t l = hierarchy_.levels.size(); l-- > 0;) {
+    const HierarchyLevel& L = hierarchy_.levels[l];
+    const auto level = static_cast<std::uint32_t>(l);
+    plan_.push_back({Kind::Weights, level, 0});
+    for (int it = 0; it < iterations_; ++it) {
+      for (std::size_t c = 0; c < L.sides.colour_count(); ++c)
+        plan_.push_back({Kind::Sides, level, static_cast<std::uint32_t>(c)});
+      for (std::size_t c = 0; c + 1 < L.cell_offsets.size(); ++c)
+        plan_.push_back({Kind::Cells, level, static_cast<std::uint32_t>(c)});
+    }
+    plan_.push_back({Kind::Prolong, level, 0});
+  }
+  counters_ = std::vector<PhaseCounters>(plan_.size());
 }
 
 void HierarchySolver::weigh(std::span<const float> inv_mass) {
@@ -248,37 +265,57 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
   if (!std::equal(inv_mass.begin(), inv_mass.end(), weighed_.begin(), weighed_.end())) weigh(inv_mass);
 
   const std::vector<Index>& particles = levels.front().vertices;  // every level's particles
-  parallel_each<Split::Even>(0, particles.size(), kGrain, [&](std::size_t k) { start_[particles[k]] = p[particles[k]]; });
-
-  for (std::size_t l = levels.size(); l-- > 0;) {
-    const HierarchyLevel& L = levels[l];
-    parallel_each<Split::Even>(0, L.vertices.size(), kGrain, [&](std::size_t k) { w_[L.vertices[k]] = inv_mass_[l][k]; });
-    const std::span<const float> w = w_;
-    for (int it = 0; it < iterations_; ++it) {
-      const ConstraintGroup& g = L.sides;
-      for (std::size_t c = 0; c < g.colour_count(); ++c)
-        parallel_each<Split::Even>(g.colour_offsets[c], g.colour_offsets[c + 1], kGrain, [&](std::size_t k) {
-          const DistanceConstraint& s = g.constraints[k];
-          project_unilateral(s.a, s.b, s.rest, p, w);
-        });
-      for (std::size_t c = 0; c + 1 < L.cell_offsets.size(); ++c)
-        parallel_chunks<Split::Even>(L.cell_offsets[c], L.cell_offsets[c + 1], kGrain, [&](const ChunkRange& range) {
-          for (std::size_t k = range.begin(); k < range.end(); k += 4) {
-            auto cell = [&](std::size_t j) { return &L.cells[std::min(k + j, range.end() - 1)]; };
-            project_cells({cell(0), cell(1), cell(2), cell(3)}, p, w);
-          }
-        });
+  const std::span<const float> w = w_;
+  // The phases of plan_ in one entry into the scheduler: each waits for the one before.
+  auto range_of = [&](std::size_t k) {
+    const Phase& ph = plan_[k];
+    const HierarchyLevel& L = levels[ph.level];
+    switch (ph.kind) {
+      case Phase::Kind::Start: return ChunkRange(0, particles.size(), kGrain);
+      case Phase::Kind::Weights: return ChunkRange(0, L.vertices.size(), kGrain);
+      case Phase::Kind::Sides:
+        return ChunkRange(L.sides.colour_offsets[ph.colour], L.sides.colour_offsets[ph.colour + 1], kGrain);
+      case Phase::Kind::Cells: return ChunkRange(L.cell_offsets[ph.colour], L.cell_offsets[ph.colour + 1], kGrain);
+      case Phase::Kind::Prolong: return ChunkRange(0, L.children.size(), kGrain);
     }
-    // The children have not moved since the solve began: they take their parents' displacement.
-    parallel_each<Split::Even>(0, L.children.size(), kGrain, [&](std::size_t k) {
-      const HierarchyLevel::Child& child = L.children[k];
-      if (inv_mass[child.vertex] == 0.0f) return;
-      Vec3 d = Vec3::Zero();
-      for (std::size_t q = 0; q < 4; ++q)
-        if (child.weights[q] > 0.0f) d += child.weights[q] * (p[child.parents[q]] - start_[child.parents[q]]);
-      p[child.vertex] += d;
-    });
-  }
+    return ChunkRange(0, 0, kGrain);
+  };
+  auto run = [&](std::size_t k, const ChunkRange& range) {
+    const Phase& ph = plan_[k];
+    const HierarchyLevel& L = levels[ph.level];
+    switch (ph.kind) {
+      case Phase::Kind::Start:
+        for (std::size_t j = range.begin(); j != range.end(); ++j) start_[particles[j]] = p[particles[j]];
+        break;
+      case Phase::Kind::Weights:
+        for (std::size_t j = range.begin(); j != range.end(); ++j) w_[L.vertices[j]] = inv_mass_[ph.level][j];
+        break;
+      case Phase::Kind::Sides:
+        for (std::size_t j = range.begin(); j != range.end(); ++j) {
+          const DistanceConstraint& c = L.sides.constraints[j];
+          project_unilateral(c.a, c.b, c.rest, p, w);
+        }
+        break;
+      case Phase::Kind::Cells:
+        for (std::size_t j = range.begin(); j < range.end(); j += 4) {
+          auto cell = [&](std::size_t q) { return &L.cells[std::min(j + q, range.end() - 1)]; };
+          project_cells({cell(0), cell(1), cell(2), cell(3)}, p, w);
+        }
+        break;
+      case Phase::Kind::Prolong:
+        // The children have not moved since the solve began: they take their parents' displacement.
+        for (std::size_t j = range.begin(); j != range.end(); ++j) {
+          const HierarchyLevel::Child& child = L.children[j];
+          if (inv_mass[child.vertex] == 0.0f) continue;
+          Vec3 d = Vec3::Zero();
+          for (std::size_t q = 0; q < 4; ++q)
+            if (child.weights[q] > 0.0f) d += child.weights[q] * (p[child.parents[q]] - start_[child.parents[q]]);
+          p[child.vertex] += d;
+        }
+        break;
+    }
+  };
+  parallel_phases(std::span(counters_), kGrain, range_of, run);
 }
 
 }  // namespace drape
