@@ -42,4 +42,15 @@ StrainPeak max_strain(const ConstraintGroup& group, std::span<const Vec3> x);
 void project_group(const ConstraintGroup& group, std::span<Vec3> p, std::span<const float> inv_mass,
                    float compliance, float dt_s, std::span<float> lambda);
 
+/// One projection of a group with its compliance (m/N) and multipliers, for project_groups.
+struct GroupPass {
+  const ConstraintGroup& group;
+  float compliance;
+  std::span<float> lambda;
+};
+/// project_group for each pass in turn, the same result, with the threads synchronised per
+/// colour inside one parallel region for all of them (parallel_phases).
+void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::span<const float> inv_mass,
+                    float dt_s);
+
 }  // namespace drape

@@ -126,16 +126,21 @@ void Stepper::advance(ClothState& s) {
   std::fill(stretch_lambda_.begin(), stretch_lambda_.end(), 0.0f);
   std::fill(bend_lambda_.begin(), bend_lambda_.end(), 0.0f);
   update_hierarchy();
+  // Without the hierarchy stretch, then bending; with it the coarse levels, bending, then the fine
+  // stretch hierarchy_iterations times, so each pass ends as inextensible as the stretch can make it.
+  const GroupPass stretch{topology_.stretch, settings_.stretch_compliance, stretch_lambda_},
+      bending{topology_.bending, settings_.bend_compliance, bend_lambda_};
+  passes_.clear();  // keeps its capacity: no allocation after the first substep
+  if (hierarchy_.empty()) {
+    passes_.push_back(stretch);
+    passes_.push_back(bending);
+  } else {
+    passes_.push_back(bending);
+    for (int k = 0; k < hierarchy_iterations_; ++k) passes_.push_back(stretch);
+  }
   for (int it = 0; it < settings_.iterations; ++it) {
-    if (hierarchy_.empty()) {
-      project_group(topology_.stretch, s.p, s.inv_mass, settings_.stretch_compliance, h, stretch_lambda_);
-      project_group(topology_.bending, s.p, s.inv_mass, settings_.bend_compliance, h, bend_lambda_);
-    } else {
-      hierarchy_.solve(s.p, s.inv_mass);
-      project_group(topology_.bending, s.p, s.inv_mass, settings_.bend_compliance, h, bend_lambda_);
-      for (int k = 0; k < hierarchy_iterations_; ++k)
-        project_group(topology_.stretch, s.p, s.inv_mass, settings_.stretch_compliance, h, stretch_lambda_);
-    }
+    hierarchy_.solve(s.p, s.inv_mass);  // nothing without the hierarchy
+    project_groups(passes_, s.p, s.inv_mass, h);
     // Solved last, so the substep ends outside the solids; the solids moved over this substep once.
     if (stable)
       project_vertex_contacts(s.p, s.x, s.inv_mass, solids_, settings_.contact.thickness, it == 0 ? h : 0.0f, h,
