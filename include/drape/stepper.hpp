@@ -144,7 +144,6 @@ class Stepper {
   double time_ = 0.0;
   // Scratch reused by every substep: allocated once here.
   std::vector<float> stretch_lambda_, bend_lambda_;
-  std::vector<Vec3> predicted_;  ///< p before the constraints (for the velocity update)
   std::vector<GroupPass> passes_;  ///< the cloth constraints' passes of one solve
   ContactSet contacts_;
   std::vector<VertexCorrection> corrections_;

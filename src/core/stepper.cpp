@@ -30,7 +30,6 @@ Stepper::Stepper(const ClothTopology& topology, std::vector<Solid> solids, StepS
       settings_(settings),
       stretch_lambda_(topology.stretch.constraints.size()),
       bend_lambda_(topology.bending.constraints.size()),
-      predicted_(topology.vertex_count),
       corrections_(topology.vertex_count) {
   update_hierarchy();
   for (Solid& solid : solids_) {
@@ -116,7 +115,6 @@ void Stepper::advance(ClothState& s) {
       s.v[i] += h * g;
     }
     s.p[i] = s.x[i] + h * s.v[i];
-    predicted_[i] = s.p[i];
   });
   stats_.predict_s = seconds_since(t0);
 
@@ -151,9 +149,11 @@ void Stepper::advance(ClothState& s) {
   // 3. v = (p - x) / dt_s; x = p. Evaluated as v + (p - p_predicted) / dt_s, the same value in exact
   // arithmetic: in float32 the difference of two positions metres from the origin loses ~1e-4 m/s
   // per substep, while the constraint correction alone is small and exact when nothing corrects it.
+  // p_predicted is step 1's x + dt_s v again, to the bit (neither changed since): computed, not stored.
   t0 = Clock::now();
   parallel_each(0, s.size(), kVertexGrain, [&](std::size_t i) {
-    s.v[i] += (s.p[i] - predicted_[i]) / h;
+    const Vec3 predicted = s.x[i] + h * s.v[i];
+    s.v[i] += (s.p[i] - predicted) / h;
     s.x[i] = s.p[i];
   });
   stats_.predict_s += seconds_since(t0);
