@@ -6,10 +6,10 @@
 // split: every loop that uses these writes each element from one iteration only, and the
 // reductions are exact (counts, maxima) or split the same way for any thread count.
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 #include <tbb/partitioner.h>
-#include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
