@@ -30,8 +30,10 @@ using ChunkRange = tbb::blocked_range<std::size_t>;
 enum class Split {
   AsAsked,  ///< as the threads ask for work (TBB's auto partitioner): for uneven work per element
   /// One contiguous piece per thread (TBB's static partitioner), the same pieces in every call:
-  /// for loops whose elements all take about the same time (a colour of constraints), so each
-  /// thread meets the same vertices again, in its own cache, colour after colour and pass after pass.
+  /// for loops whose elements all take about the same time, run one after another over the same
+  /// vertices (the hierarchy's weighing, level by level), so each thread meets the same vertices
+  /// again in its own cache. Loops that follow each other many times a substep (a group's colours)
+  /// are phases of parallel_phases instead, which keeps the pieces the same too.
   Even,
 };
 
@@ -115,10 +117,10 @@ void parallel_phases(std::span<PhaseCounters> counters, std::size_t grain, Range
     c.done.store(0, std::memory_order_relaxed);
   }
   auto take_part = [&](std::size_t own) {
+    std::size_t pieces = 0;  // of the phase before
     for (std::size_t k = 0; k < phases; ++k) {
       if (k > 0) {
-        const std::uint32_t before = static_cast<std::uint32_t>(pieces_of(range_of(k - 1)));
-        for (int spins = 0; counters[k - 1].done.load(std::memory_order_acquire) < before; ++spins) {
+        for (int spins = 0; counters[k - 1].done.load(std::memory_order_acquire) < pieces; ++spins) {
 #if defined(__SSE2__)
           _mm_pause();
 #endif
@@ -126,7 +128,7 @@ void parallel_phases(std::span<PhaseCounters> counters, std::size_t grain, Range
         }
       }
       const ChunkRange r = range_of(k);
-      const std::size_t pieces = pieces_of(r);
+      pieces = pieces_of(r);
       for (std::size_t q = 0; q < pieces; ++q) {
         const std::size_t j = (own + q) % pieces;
         const std::uint64_t bit = std::uint64_t{1} << j;
