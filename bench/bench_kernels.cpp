@@ -131,8 +131,9 @@ struct SheetOnSphere {
 void BM_StretchPass(benchmark::State& state) {
   SheetOnSphere s(static_cast<int>(state.range(0)));
   std::vector<float> lambda(s.topology.stretch.constraints.size());
+  SoaPositions soa;
   for (auto _ : state) {
-    project_group(s.topology.stretch, s.state.p, s.state.inv_mass, 0.0f, 0.002f, lambda);
+    project_group(s.topology.stretch, s.state.p, s.state.inv_mass, 0.0f, 0.002f, lambda, soa);
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.topology.stretch.constraints.size()));

@@ -3,10 +3,15 @@
 #include <drape/constraints.hpp>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
+#include <cstring>
 #include <numeric>
+#include <random>
 #include <set>
+#include <string>
+#include <tuple>
 
 using namespace drape;
 
@@ -120,4 +125,134 @@ TEST(Constraints, DistanceProjectionRestoresLength) {
   lambda = 0.0f;
   project_distance({0, 1, 1.0f}, q, w, 4.0f, lambda);
   EXPECT_NEAR((q[1] - q[0]).norm(), 1.5f, 1e-6f);
+}
+
+namespace {
+
+/// The constraints of a colour that touch vertex v.
+std::size_t uses_in_colour(const ConstraintGroup& g, std::size_t colour, Index v) {
+  std::size_t n = 0;
+  for (std::size_t k = g.colour_offsets[colour]; k < g.colour_offsets[colour + 1]; ++k)
+    n += (g.constraints[k].a == v) + (g.constraints[k].b == v);
+  return n;
+}
+
+/// Every quad's lanes are the four constraints at its place in its colour, and each of its blocks
+/// holds nothing else the colour touches: what makes the whole-block stores safe on any thread.
+void expect_quads_hold(const ConstraintGroup& g, std::size_t vertex_count, const char* name) {
+  ASSERT_EQ(g.quad_offsets.size(), g.colour_offsets.size()) << name;
+  for (std::size_t c = 0; c < g.colour_count(); ++c) {
+    for (std::size_t q = g.quad_offsets[c]; q < g.quad_offsets[c + 1]; ++q) {
+      const LaneQuad& quad = g.quads[q];
+      const Index s = quad.stride;
+      ASSERT_TRUE(s == 1 || s == 2 || s == 4) << name << " quad " << q;
+      ASSERT_LE(quad.second + 4 * s, vertex_count) << name << " quad " << q;
+      const std::size_t at = quad.at;
+      ASSERT_GE(at, g.colour_offsets[c]) << name << " quad " << q;
+      ASSERT_LE(at + 4, g.colour_offsets[c + 1]) << name << " quad " << q;
+      if (q > g.quad_offsets[c]) {
+        ASSERT_GE(at, g.quads[q - 1].at + 4) << name << " quad " << q << " overlaps the one before";
+      }
+      for (Index k = 0; k < 4; ++k) {
+        const DistanceConstraint& con = g.constraints[at + k];
+        EXPECT_EQ(std::min(con.a, con.b), quad.first + s * k) << name << " quad " << q << " lane " << k;
+        EXPECT_EQ(std::max(con.a, con.b), quad.second + s * k) << name << " quad " << q << " lane " << k;
+      }
+      // The lanes' own places: every s-th of each block (and of a paired block the places s / 2 on).
+      std::set<Index> own;
+      for (Index k = 0; k < 4; ++k) own.insert({quad.first + s * k, quad.second + s * k});
+      std::set<Index> blocks;  // a paired quad has one block, from its first end
+      for (Index k = 0; k < 4 * s; ++k) {
+        blocks.insert(quad.first + k);
+        if (!quad.paired) blocks.insert(quad.second + k);
+      }
+      if (quad.paired) EXPECT_EQ(quad.second, quad.first + s / 2) << name << " quad " << q;
+      else EXPECT_GE(quad.second, quad.first + 4 * s) << name << " quad " << q << ": its blocks overlap";
+      for (Index v : blocks)
+        if (!own.count(v)) {
+          EXPECT_EQ(uses_in_colour(g, c, v), 0u) << name << " quad " << q << " block place " << v;
+        }
+    }
+  }
+}
+
+}  // namespace
+
+// A grid's constraints are coloured by classes of one step (docs/performance.md): nearly all of
+// them fall into quads, and every quad's blocks are its own.
+TEST(Topology, GridColoursFallIntoQuads) {
+  for (const int n : {8, 33, 64}) {
+    GridSpec spec;
+    spec.columns = n;
+    spec.rows = n + 3;  // not square: rows and columns step differently
+    const ClothTopology t = build_topology(make_grid(spec));
+    for (const auto& [g, name, least] : {std::tuple{&t.stretch, "stretch", 0.8}, std::tuple{&t.bending, "bending", 0.7}}) {
+      expect_quads_hold(*g, t.vertex_count, name);
+      const double in_quads = 4.0 * static_cast<double>(g->quads.size()) / static_cast<double>(g->constraints.size());
+      if (n >= 33) {
+        EXPECT_GT(in_quads, least) << name << " at N = " << n << ": " << in_quads << " of the constraints in quads";
+      }
+    }
+  }
+}
+
+namespace {
+
+/// project_distance over the group's constraints in their order: the sequential Gauss-Seidel pass.
+void scalar_pass(const ConstraintGroup& g, std::vector<Vec3>& p, const std::vector<float>& w, float alpha_tilde,
+                 std::vector<float>& lambda) {
+  for (std::size_t k = 0; k < g.constraints.size(); ++k) project_distance(g.constraints[k], p, w, alpha_tilde, lambda[k]);
+}
+
+}  // namespace
+
+// project_groups projects quads in four lanes and the rest one at a time, on copies of the
+// positions in three arrays, on any number of threads: the result is the sequential pass's to the
+// bit, pinned vertices, coincident ends and compliance included.
+TEST(Constraints, LanePassIsTheSequentialPassToTheBit) {
+  GridSpec spec;
+  spec.columns = 37;
+  spec.rows = 30;
+  ClothMesh mesh = make_grid(spec);
+  // A mesh cloth too: the same sheet with its vertices numbered at random, which no class colouring fits.
+  ClothMesh shuffled = mesh;
+  std::vector<Index> renumber(mesh.positions.size());
+  std::iota(renumber.begin(), renumber.end(), Index{0});
+  std::mt19937 rng(11);
+  std::shuffle(renumber.begin(), renumber.end(), rng);
+  for (std::size_t i = 0; i < renumber.size(); ++i) shuffled.positions[renumber[i]] = mesh.positions[i];
+  for (Triangle& t : shuffled.triangles)
+    for (Index& v : t) v = renumber[v];
+  shuffled.grid_columns = shuffled.grid_rows = 0;
+  for (const ClothMesh* m : {&mesh, &shuffled}) {
+    const ClothTopology topo = build_topology(*m);
+    std::vector<Vec3> start = m->positions;
+    std::normal_distribution<float> jitter(0.0f, 0.01f);
+    for (Vec3& x : start) x += Vec3(jitter(rng), jitter(rng), jitter(rng));
+    start[topo.stretch.constraints[5].b] = start[topo.stretch.constraints[5].a];  // coincident ends
+    std::vector<float> w(start.size(), 40.0f);
+    for (Index pinned : {0u, 1u, 2u, 3u, 36u, 100u}) w[pinned] = 0.0f;  // a pinned run (a lane with no mass)
+    for (const float compliance : {0.0f, 1e-6f}) {
+      const float h = 0.002f, alpha_tilde = compliance / (h * h);
+      for (const ConstraintGroup* g : {&topo.stretch, &topo.bending}) {
+        std::vector<float> lambda0(g->constraints.size());
+        std::uniform_real_distribution<float> start_lambda(-1e-3f, 1e-3f);
+        for (float& l : lambda0) l = start_lambda(rng);
+        std::vector<Vec3> expected = start;
+        std::vector<float> expected_lambda = lambda0;
+        scalar_pass(*g, expected, w, alpha_tilde, expected_lambda);
+        for (const int threads : {1, 2}) {
+          tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+          std::vector<Vec3> p = start;
+          std::vector<float> lambda = lambda0;
+          SoaPositions soa;
+          project_group(*g, p, w, compliance, h, lambda, soa);
+          const std::string where = std::string(m == &mesh ? "grid" : "mesh") + (g == &topo.stretch ? " stretch" : " bending") +
+                                    ", compliance " + std::to_string(compliance) + ", threads " + std::to_string(threads);
+          EXPECT_EQ(std::memcmp(p.data(), expected.data(), p.size() * sizeof(Vec3)), 0) << where;
+          EXPECT_EQ(std::memcmp(lambda.data(), expected_lambda.data(), lambda.size() * sizeof(float)), 0) << where;
+        }
+      }
+    }
+  }
 }

@@ -187,12 +187,15 @@ TEST(MeshScene, SheetDrapesOverSpot) { expect_drapes("spot.obj"); }
 // Issue 8 on mesh solids: where the paper's response lets the sheet sink into the bunny's ears and
 // spot's head (the stretch pulls the wrapped vertices back in every substep), `stable` holds it
 // outside: its contacts inside the solve keep the search's plane where the field's normal turns
-// (docs/contact.md). The full 32 x 32 scene to t = 1.5 s (penetration counts from 0.5 s).
+// (docs/contact.md). The full 32 x 32 scene to t = 1.5 s (penetration counts from 0.5 s). The
+// strain guard is raised: where a bunny's ear tip pokes through the sheet between its vertices
+// (docs/contact.md, "the tips pierce the sheet"), the edge across it stretches past 100% in some
+// drops (0.298 m above the bunny before the grid colouring, 0.3 m after), which the guard stops.
 TEST(MeshScene, StableHoldsTheSheetOutsideTheBunnyAndSpotWhereProposedSinksIn) {
   for (const char* mesh : {"stanford-bunny.obj", "spot.obj"}) {
     auto penetration = [&](const char* method) {
       const io::Scene s = scene("mesh", {"solids.0.file=" + (kMeshes / mesh).string(), "solids.0.holes=fill",
-                                         "duration=1.5", std::string("method=") + method});
+                                         "duration=1.5", "guards.max_strain=4", std::string("method=") + method});
       return io::run_scene(s, {}).metrics.max_penetration;
     };
     const float stable = penetration("stable"), proposed = penetration("proposed");

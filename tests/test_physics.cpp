@@ -235,14 +235,17 @@ TEST(Stable, NoWorseThanProposedWhereProposedRests) {
 // when the search stopped searching the edges of faces out of contact (the rare edge that rounds
 // a nanometre inside where its face rounds outside is gone, and with it one contribution to its
 // corners' averages): the run is chaotic, so a last-bit change moves these maxima and means by a
-// few per cent.
+// few per cent. And when a grid's constraints were coloured by step classes for the four-lane
+// pass (another order of Gauss-Seidel; docs/performance.md): baseline's jitter 1.15e-4 -> 1.58e-4
+// and penetration 1.10e-3 -> 1.59e-3, proposed's penetration 2.0e-4 -> 5.4e-4: the penetrations
+// within the old colouring's spread over drops 2 mm apart, baseline's jitter 14% above its largest.
 TEST(Stable, BaselineAndProposedUnchanged) {
   struct Expected {
     const char* method;
     float jitter_rms, max_penetration, max_strain, normal_std;
   };
-  for (const Expected& e : {Expected{"baseline", 0.00011537158f, 0.001097396f, 0.15857697f, 0.00060543953f},
-                            Expected{"proposed", 6.319783e-05f, 0.00019742548f, 0.14202344f, 0.0006768492f}}) {
+  for (const Expected& e : {Expected{"baseline", 0.00015810896f, 0.0015903264f, 0.17447627f, 0.00066394178f},
+                            Expected{"proposed", 6.4228552e-05f, 0.00053995848f, 0.17221212f, 0.00055849703f}}) {
     const MetricsSummary& m = run("sphere", e.method).metrics;
     EXPECT_NEAR(*m.jitter_rms, e.jitter_rms, 1e-5f * e.jitter_rms) << e.method;
     EXPECT_NEAR(m.max_penetration, e.max_penetration, 1e-5f * e.max_penetration) << e.method;

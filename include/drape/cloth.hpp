@@ -6,6 +6,7 @@
 #include <drape/math.hpp>
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -39,16 +40,39 @@ struct DistanceConstraint {
   float rest;
 };
 
+/// Four constraints of one colour projected together in four lanes, their ends read and written
+/// as whole blocks of 4 x stride consecutive vertices: lane k joins first + stride k and second +
+/// stride k (of a constraint's two ends, `first` is the lower vertex). A block holds the lanes'
+/// ends at every stride-th place; with stride 2 or 4 its other places are the other ends'
+/// (`paired`: second = first + stride / 2, one block for both) or vertices no constraint of the
+/// colour touches, so writing a block back changes nothing that any constraint of the colour, on
+/// any thread, reads or writes but the lanes' own ends.
+struct LaneQuad {
+  Index at;  ///< the group's constraints at, at + 1, at + 2, at + 3 are the lanes'
+  Index first, second;
+  std::uint8_t stride;  ///< 1, 2 or 4
+  bool paired;          ///< both ends in one block
+};
+
 /// Constraints of one kind, ordered by colour: constraints of one colour share no vertex, so each
-/// colour is projected in parallel with the same result as sequential Gauss-Seidel.
+/// colour is projected in parallel with the same result as sequential Gauss-Seidel. Within a colour
+/// the constraints run along the rows (ordered by the step between their ends, then by their lower
+/// end), a quad's four side by side, so a thread's share of a colour is a share of the rows.
 struct ConstraintGroup {
   std::vector<DistanceConstraint> constraints;
   std::vector<std::size_t> colour_offsets;  ///< colour c is [offsets[c], offsets[c+1])
+  std::vector<LaneQuad> quads;              ///< the colours' quads, colour by colour, in order of `at`
+  std::vector<std::size_t> quad_offsets;    ///< colour c's quads are [quad_offsets[c], quad_offsets[c+1])
   std::size_t colour_count() const { return colour_offsets.empty() ? 0 : colour_offsets.size() - 1; }
 };
 
-/// Greedy colouring: each constraint, in the given order, takes the lowest colour used by neither
-/// of its vertices (indices below vertex_count).
+/// Colours the constraints (indices below vertex_count). A grid's fall into a few step classes
+/// (same step between their ends, alternate bands of lower ends): each class is one colour's share,
+/// and classes of one step share a colour where they touch no common vertex, so a colour's
+/// constraints step along the rows. Other constraints are coloured greedily: each, in the given
+/// order, takes the lowest colour used by neither of its vertices. Then each colour is ordered for
+/// the four-lane pass: runs of four whose ends step through consecutive vertices by 1, 2 or 4
+/// become quads (LaneQuad). The order within a colour changes no result.
 ConstraintGroup colour_constraints(std::vector<DistanceConstraint> constraints, std::size_t vertex_count);
 
 /// Where a vertex appears in an element: element index and corner (0..2 for faces, 0..1 for edges).

@@ -6,27 +6,32 @@
 
 #include <cmath>
 #include <span>
+#include <vector>
 
 namespace drape {
 
-/// One XPBD step on C = |p_a - p_b| - rest with compliance alpha (m/N): updates p and lambda.
-/// alpha_tilde = alpha / dt_s^2. Eq. (18) of the XPBD paper: dlambda = (-C - alpha_tilde lambda) /
-/// (w_a + w_b + alpha_tilde), dp = w grad C dlambda.
-inline void project_distance(const DistanceConstraint& c, std::span<Vec3> p, std::span<const float> inv_mass,
-                             float alpha_tilde, float& lambda) {
-  const float wa = inv_mass[c.a], wb = inv_mass[c.b];
+/// One XPBD step on C = |p_a - p_b| - rest with compliance alpha (m/N), on the ends pa, pb (inverse
+/// masses wa, wb): updates them and lambda. alpha_tilde = alpha / dt_s^2. Eq. (18) of the XPBD
+/// paper: dlambda = (-C - alpha_tilde lambda) / (w_a + w_b + alpha_tilde), dp = w grad C dlambda.
+inline void project_ends(Vec3& pa, Vec3& pb, float wa, float wb, float rest, float alpha_tilde, float& lambda) {
   const float w = wa + wb + alpha_tilde;
   if (w == 0.0f) return;
-  const Vec3 d = p[c.a] - p[c.b];
+  const Vec3 d = pa - pb;
   const float len2 = d.squaredNorm();
   if (len2 == 0.0f) return;
   const float len = std::sqrt(len2);
   // dlambda = scale * len and dp = w dlambda d / len, folded into one division: divisions, not
   // memory, bound a pass (one instead of four: the pass takes 25% less time).
-  const float scale = (c.rest - len - alpha_tilde * lambda) / (w * len);
+  const float scale = (rest - len - alpha_tilde * lambda) / (w * len);
   lambda += scale * len;
-  p[c.a] += (wa * scale) * d;
-  p[c.b] -= (wb * scale) * d;
+  pa += (wa * scale) * d;
+  pb -= (wb * scale) * d;
+}
+
+/// project_ends on constraint c of the positions p.
+inline void project_distance(const DistanceConstraint& c, std::span<Vec3> p, std::span<const float> inv_mass,
+                             float alpha_tilde, float& lambda) {
+  project_ends(p[c.a], p[c.b], inv_mass[c.a], inv_mass[c.b], c.rest, alpha_tilde, lambda);
 }
 
 /// The largest strain |length / rest - 1| of a group at positions x (METRICS.md max_strain), and
@@ -37,20 +42,28 @@ struct StrainPeak {
 };
 StrainPeak max_strain(const ConstraintGroup& group, std::span<const Vec3> x);
 
-/// Projects a whole group once, colour after colour; each colour in parallel (deterministic: the
-/// constraints of one colour touch disjoint vertices). `lambda` holds one multiplier per constraint.
-void project_group(const ConstraintGroup& group, std::span<Vec3> p, std::span<const float> inv_mass,
-                   float compliance, float dt_s, std::span<float> lambda);
+/// The positions as three arrays of coordinates, where project_groups projects: kept by its caller
+/// (the stepper keeps one) and sized on first use, so no pass allocates.
+struct SoaPositions {
+  std::vector<float> x, y, z;
+};
 
 /// One projection of a group with its compliance (m/N) and multipliers, for project_groups.
 struct GroupPass {
   const ConstraintGroup& group;
   float compliance;
-  std::span<float> lambda;
+  std::span<float> lambda;  ///< one multiplier per constraint of the group
 };
-/// project_group for each pass in turn, the same result, with the threads synchronised per
-/// colour inside one parallel region for all of them (parallel_phases).
+/// Projects each pass's group once, colour after colour, pass after pass: the result of
+/// project_distance over each colour's constraints in turn, to the bit, for any thread count
+/// (the constraints of one colour touch disjoint vertices). The colours run as phases of one
+/// parallel region (parallel_phases), on the positions copied into `soa`: a colour's quads
+/// (LaneQuad) four constraints at a time with whole-block loads and stores, its other
+/// constraints one lane at a time in the same code.
 void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::span<const float> inv_mass,
-                    float dt_s);
+                    float dt_s, SoaPositions& soa);
+/// project_groups with a single pass.
+void project_group(const ConstraintGroup& group, std::span<Vec3> p, std::span<const float> inv_mass,
+                   float compliance, float dt_s, std::span<float> lambda, SoaPositions& soa);
 
 }  // namespace drape

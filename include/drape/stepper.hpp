@@ -145,6 +145,7 @@ class Stepper {
   // Scratch reused by every substep: allocated once here.
   std::vector<float> stretch_lambda_, bend_lambda_;
   std::vector<GroupPass> passes_;  ///< the cloth constraints' passes of one solve
+  SoaPositions soa_;               ///< where they project
   ContactSet contacts_;
   std::vector<VertexCorrection> corrections_;
   HierarchySolver hierarchy_;  ///< rebuilt only when the levels or iterations in use change (a viewer's)

@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <map>
 #include <numeric>
+#include <span>
 #include <stdexcept>
+#include <tuple>
 #include <unordered_map>
 
 namespace drape {
@@ -46,23 +49,114 @@ std::uint64_t edge_key(Index a, Index b) {
   return (static_cast<std::uint64_t>(a) << 32) | b;
 }
 
+/// Orders one colour's constraints for the four-lane pass and appends its quads to `quads`: each
+/// taken with its lower vertex first, ordered by the step between its ends and then by that vertex,
+/// so the constraints along a grid row sit side by side; `offset` is the colour's first place in
+/// its group.
+void arrange_for_lanes(std::span<DistanceConstraint> colour, std::size_t offset, std::size_t vertex_count,
+                       std::vector<LaneQuad>& quads) {
+  auto low = [](const DistanceConstraint& c) { return std::min(c.a, c.b); };
+  auto high = [](const DistanceConstraint& c) { return std::max(c.a, c.b); };
+  std::stable_sort(colour.begin(), colour.end(), [&](const DistanceConstraint& x, const DistanceConstraint& y) {
+    return std::pair(high(x) - low(x), low(x)) < std::pair(high(y) - low(y), low(y));
+  });
+  std::vector<bool> touched(vertex_count, false);
+  for (const DistanceConstraint& c : colour) touched[c.a] = touched[c.b] = true;
+  // Whether the places of the block of 4 stride vertices from `begin` other than the lanes' (every
+  // stride-th from begin and, in a paired block, those stride / 2 after them) are free: no
+  // constraint of the colour touches them.
+  auto others_free = [&](Index begin, Index stride, bool paired) {
+    for (Index k = 0; k < 4 * stride; ++k)
+      if (k % stride != 0 && !(paired && k % stride == stride / 2) && touched[begin + k]) return false;
+    return true;
+  };
+  for (std::size_t i = 0; i + 4 <= colour.size();) {
+    const Index first = low(colour[i]), second = high(colour[i]);
+    const Index stride = low(colour[i + 1]) - first;  // wraps past 4 when lower
+    bool steps = stride == 1 || stride == 2 || stride == 4;
+    for (Index k = 1; k < 4 && steps; ++k)
+      steps = low(colour[i + k]) == first + stride * k && high(colour[i + k]) == second + stride * k;
+    bool fits = false, paired = false;
+    if (steps && second + 4 * stride <= vertex_count) {
+      paired = stride > 1 && second == first + stride / 2;
+      fits = paired ? others_free(first, stride, true)
+                    : second >= first + 4 * stride && others_free(first, stride, false) &&
+                          others_free(second, stride, false);
+    }
+    if (fits) {
+      quads.push_back({static_cast<Index>(offset + i), first, second, static_cast<std::uint8_t>(stride), paired});
+      i += 4;
+    } else {
+      ++i;
+    }
+  }
+}
+
+/// The step classes of a set of constraints: constraints with the same step between their ends
+/// (high - low), the same parity of floor(low / step), and the same occurrence of their pair of
+/// ends (a pair given twice, as a checkerboard grid's bending gives a third of its pairs, is in two
+/// classes). No two constraints of a class share a vertex: two of one step share one only when
+/// their lower ends are a step apart, and then floor(low / step) differs by one. Ordered by
+/// occurrence, parity, then step, so the Gauss-Seidel order alternates between the directions
+/// (all of one direction first held the wrapped sphere less still: Stable.WrappedSheetComesToRest).
+/// Empty when the constraints take more than kMaxClasses classes (a mesh that is no grid), where a
+/// class colouring would take too many colours.
+std::vector<std::vector<std::size_t>> step_classes(const std::vector<DistanceConstraint>& constraints) {
+  constexpr std::size_t kMaxClasses = 32;
+  std::map<std::tuple<Index, Index, unsigned>, std::vector<std::size_t>> classes;
+  std::map<std::pair<Index, Index>, unsigned> seen;
+  for (std::size_t k = 0; k < constraints.size(); ++k) {
+    const Index low = std::min(constraints[k].a, constraints[k].b), high = std::max(constraints[k].a, constraints[k].b);
+    if (low == high) return {};
+    const Index step = high - low;
+    classes[{seen[{low, high}]++, (low / step) % 2, step}].push_back(k);
+    if (classes.size() > kMaxClasses) return {};
+  }
+  std::vector<std::vector<std::size_t>> out;
+  for (auto& [key, members] : classes) out.push_back(std::move(members));
+  return out;
+}
+
 }  // namespace
 
 ConstraintGroup colour_constraints(std::vector<DistanceConstraint> constraints, std::size_t vertex_count) {
   std::vector<std::vector<bool>> used(vertex_count);  // used[v][c]: colour c touches vertex v
   std::vector<std::size_t> colour_of(constraints.size());
   std::size_t colours = 0;
-  for (std::size_t k = 0; k < constraints.size(); ++k) {
-    auto& ua = used[constraints[k].a];
-    auto& ub = used[constraints[k].b];
+  // The lowest colour that none of `vertices` has yet and `allowed` takes, which they then take.
+  auto take_colour = [&](std::span<const Index> vertices, auto&& allowed) {
     std::size_t c = 0;
-    while ((c < ua.size() && ua[c]) || (c < ub.size() && ub[c])) ++c;
-    for (auto* u : {&ua, &ub}) {
-      if (u->size() <= c) u->resize(c + 1, false);
-      (*u)[c] = true;
+    for (;; ++c) {
+      bool free = allowed(c);
+      for (Index v : vertices) free = free && !(c < used[v].size() && used[v][c]);
+      if (free) break;
     }
-    colour_of[k] = c;
+    for (Index v : vertices) {
+      if (used[v].size() <= c) used[v].resize(c + 1, false);
+      used[v][c] = true;
+    }
     colours = std::max(colours, c + 1);
+    return c;
+  };
+  const std::vector<std::vector<std::size_t>> classes = step_classes(constraints);
+  if (!classes.empty()) {
+    // A grid's constraints: whole classes take colours, a colour only classes of one step, so
+    // its constraints step through the grid's rows as the four-lane pass wants.
+    std::vector<Index> vertices, step_of;  // step_of[c]: the step of colour c's classes
+    for (const std::vector<std::size_t>& members : classes) {
+      const DistanceConstraint& first = constraints[members.front()];
+      const Index step = std::max(first.a, first.b) - std::min(first.a, first.b);
+      vertices.clear();
+      for (std::size_t k : members) vertices.insert(vertices.end(), {constraints[k].a, constraints[k].b});
+      const std::size_t c = take_colour(vertices, [&](std::size_t k) { return k >= step_of.size() || step_of[k] == step; });
+      if (c == step_of.size()) step_of.push_back(step);
+      for (std::size_t k : members) colour_of[k] = c;
+    }
+  } else {
+    for (std::size_t k = 0; k < constraints.size(); ++k) {
+      const Index ends[2] = {constraints[k].a, constraints[k].b};
+      colour_of[k] = take_colour(ends, [](std::size_t) { return true; });
+    }
   }
   std::vector<std::size_t> order(constraints.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
@@ -76,6 +170,13 @@ ConstraintGroup colour_constraints(std::vector<DistanceConstraint> constraints, 
     ++group.colour_offsets[colour_of[k] + 1];
   }
   std::partial_sum(group.colour_offsets.begin(), group.colour_offsets.end(), group.colour_offsets.begin());
+  group.quad_offsets.push_back(0);
+  for (std::size_t c = 0; c < colours; ++c) {
+    const std::span<DistanceConstraint> colour(group.constraints.data() + group.colour_offsets[c],
+                                               group.colour_offsets[c + 1] - group.colour_offsets[c]);
+    arrange_for_lanes(colour, group.colour_offsets[c], vertex_count, group.quads);
+    group.quad_offsets.push_back(group.quads.size());
+  }
   return group;
 }
 

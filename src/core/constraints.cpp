@@ -2,6 +2,9 @@
 
 #include <drape/parallel.hpp>
 
+#include "lanes.hpp"
+
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <utility>
@@ -18,40 +21,196 @@ StrainPeak max_strain(const ConstraintGroup& group, std::span<const Vec3> x) {
   return peak;
 }
 
-void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::span<const float> inv_mass,
-                    float dt_s) {
-  // The passes' colours in order, as phases of one parallel region. A colour of fewer than two
-  // grains is one piece: one thread projects it, cheaper than sharing it.
-  constexpr std::size_t grain = 256;
-  constexpr std::size_t kBatch = 32;  // colours per entry into the scheduler (a grid's group has 8)
-  std::array<PhaseCounters, kBatch> counters;
-  std::array<std::pair<const GroupPass*, std::size_t>, kBatch> colours;  // a batch's (pass, colour)
-  auto run = [&](std::size_t n) {
-    parallel_phases(std::span(counters).first(n), grain,
-                    [&](std::size_t k) {
-                      const auto& [pass, c] = colours[k];
-                      return ChunkRange(pass->group.colour_offsets[c], pass->group.colour_offsets[c + 1], grain);
-                    },
-                    [&](std::size_t k, const ChunkRange& range) {
-                      const GroupPass& pass = *colours[k].first;
-                      const float alpha_tilde = pass.compliance / (dt_s * dt_s);
-                      for (std::size_t j = range.begin(); j != range.end(); ++j)
-                        project_distance(pass.group.constraints[j], p, inv_mass, alpha_tilde, pass.lambda[j]);
-                    });
-  };
-  std::size_t n = 0;
-  for (const GroupPass& pass : passes)
-    for (std::size_t c = 0; c < pass.group.colour_count(); ++c) {
-      colours[n++] = {&pass, c};
-      if (n == kBatch) run(std::exchange(n, 0));
+namespace {
+
+using namespace lanes;
+
+/// The ends of four constraints and their inverse masses, lane by lane.
+struct LaneEnds {
+  V3 a, b;
+  F4 wa, wb;
+};
+
+/// project_ends on four lanes: its operations in its order, so each lane ends where project_ends
+/// leaves that constraint, to the bit (lanes.hpp). Its two early returns are a mask: a lane with
+/// no mass to move, or with its ends at one point, keeps them and its multiplier.
+[[gnu::always_inline]] inline void project_lanes(LaneEnds& e, F4 rest, F4 alpha_tilde, F4& lambda) {
+  const F4 zero = splat(0.0f);
+  const F4 w = (e.wa + e.wb) + alpha_tilde;
+  const V3 d = e.a - e.b;
+  const F4 len2 = dot(d, d);
+  const M4 moves = (w != zero) & (len2 != zero);
+  const F4 len = lanes::sqrt(len2);
+  const F4 scale = ((rest - len) - alpha_tilde * lambda) / (w * len);
+  const V3 a = e.a + (e.wa * scale) * d, b = e.b - (e.wb * scale) * d;
+  if (all(moves)) {  // the common case: no select
+    lambda = lambda + scale * len;
+    e.a = a, e.b = b;
+    return;
+  }
+  lambda = select(moves, lambda + scale * len, lambda);
+  e.a = select(moves, a, e.a);
+  e.b = select(moves, b, e.b);
+}
+
+/// One coordinate (or the inverse masses) of a block of 4 x Stride consecutive vertices, as
+/// Stride registers of four, turned into columns: column o holds the places o, o + Stride,
+/// o + 2 Stride, o + 3 Stride, a lane each.
+template <int Stride>
+struct BlockColumns {
+  F4 v[Stride];
+  explicit BlockColumns(const float* from) {
+    for (int j = 0; j < Stride; ++j) v[j] = load(from + 4 * j);
+    if constexpr (Stride == 2) {
+      const F4 lo = v[0], hi = v[1];
+      v[0] = even(lo, hi), v[1] = odd(lo, hi);
+    } else if constexpr (Stride == 4) {
+      transpose(v);
     }
-  if (n > 0) run(n);
+  }
+  void store_to(float* to) {
+    if constexpr (Stride == 2) interleave(v[0], v[1], v[0], v[1]);
+    else if constexpr (Stride == 4) transpose(v);
+    for (int j = 0; j < Stride; ++j) store(to + 4 * j, v[j]);
+  }
+};
+
+struct LaneKernel {
+  SoaPositions& q;
+  std::span<const float> inv_mass;
+  float* coordinate[3] = {q.x.data(), q.y.data(), q.z.data()};
+
+  /// One quad: its blocks loaded whole, its lanes projected, the blocks stored whole (their other
+  /// places as they were).
+  template <int Stride, bool Paired>
+  [[gnu::always_inline]] void quad(const LaneQuad& quad, F4 rest, F4 alpha_tilde, F4& lambda) const {
+    constexpr int second_column = Paired ? Stride / 2 : 0;
+    using Block = BlockColumns<Stride>;
+    Block a[3] = {Block(coordinate[0] + quad.first), Block(coordinate[1] + quad.first), Block(coordinate[2] + quad.first)};
+    const Block w_first(inv_mass.data() + quad.first);
+    if constexpr (Paired) {
+      LaneEnds e{{a[0].v[0], a[1].v[0], a[2].v[0]},
+                 {a[0].v[second_column], a[1].v[second_column], a[2].v[second_column]},
+                 w_first.v[0], w_first.v[second_column]};
+      project_lanes(e, rest, alpha_tilde, lambda);
+      a[0].v[0] = e.a.x, a[1].v[0] = e.a.y, a[2].v[0] = e.a.z;
+      a[0].v[second_column] = e.b.x, a[1].v[second_column] = e.b.y, a[2].v[second_column] = e.b.z;
+    } else {
+      Block b[3] = {Block(coordinate[0] + quad.second), Block(coordinate[1] + quad.second),
+                    Block(coordinate[2] + quad.second)};
+      const Block w_second(inv_mass.data() + quad.second);
+      LaneEnds e{{a[0].v[0], a[1].v[0], a[2].v[0]}, {b[0].v[0], b[1].v[0], b[2].v[0]}, w_first.v[0], w_second.v[0]};
+      project_lanes(e, rest, alpha_tilde, lambda);
+      a[0].v[0] = e.a.x, a[1].v[0] = e.a.y, a[2].v[0] = e.a.z;
+      b[0].v[0] = e.b.x, b[1].v[0] = e.b.y, b[2].v[0] = e.b.z;
+      for (int k = 0; k < 3; ++k) b[k].store_to(coordinate[k] + quad.second);
+    }
+    for (int k = 0; k < 3; ++k) a[k].store_to(coordinate[k] + quad.first);
+  }
+
+  [[gnu::always_inline]] void quad(const LaneQuad& quad, const DistanceConstraint* c, F4 alpha_tilde,
+                                   float* lambda) const {
+    const F4 rest{c[0].rest, c[1].rest, c[2].rest, c[3].rest};
+    F4 lam = load(lambda);
+    switch (quad.stride * 2 + quad.paired) {
+      case 2: this->quad<1, false>(quad, rest, alpha_tilde, lam); break;
+      case 4: this->quad<2, false>(quad, rest, alpha_tilde, lam); break;
+      case 5: this->quad<2, true>(quad, rest, alpha_tilde, lam); break;
+      case 8: this->quad<4, false>(quad, rest, alpha_tilde, lam); break;
+      default: this->quad<4, true>(quad, rest, alpha_tilde, lam); break;
+    }
+    store(lambda, lam);
+  }
+
+  /// A constraint of no quad: project_ends on its ends, taken from the three arrays and put back.
+  [[gnu::always_inline]] void single(const DistanceConstraint& c, float alpha_tilde, float& lambda) const {
+    Vec3 a(q.x[c.a], q.y[c.a], q.z[c.a]), b(q.x[c.b], q.y[c.b], q.z[c.b]);
+    project_ends(a, b, inv_mass[c.a], inv_mass[c.b], c.rest, alpha_tilde, lambda);
+    q.x[c.a] = a.x(), q.y[c.a] = a.y(), q.z[c.a] = a.z();
+    q.x[c.b] = b.x(), q.y[c.b] = b.y(), q.z[c.b] = b.z();
+  }
+};
+
+}  // namespace
+
+void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::span<const float> inv_mass,
+                    float dt_s, SoaPositions& soa) {
+  const std::size_t n = p.size();
+  soa.x.resize(n);
+  soa.y.resize(n);
+  soa.z.resize(n);
+  const LaneKernel kernel{soa, inv_mass};
+  // Phases: the copy into soa, the passes' colours in order, the copy back. A colour's range is
+  // its constraints; a piece's ends that fall inside a quad are taken to its end (every piece the
+  // same way, so the pieces still cover the colour once). A colour of fewer than two grains is one
+  // piece: one thread projects it, cheaper than sharing it.
+  constexpr std::size_t grain = 256, vertex_grain = 2048;
+  constexpr std::size_t kBatch = 32;  // phases per entry into the scheduler (a grid's group has 8-12 colours)
+  struct Phase {
+    const GroupPass* pass = nullptr;  ///< none: a copy, into soa when `colour` is 0, back when 1
+    std::size_t colour = 0;
+  };
+  std::array<PhaseCounters, kBatch> counters;
+  std::array<Phase, kBatch> phases;
+  auto run = [&](std::size_t count) {
+    parallel_phases(
+        std::span(counters).first(count), grain,
+        [&](std::size_t k) {
+          const Phase& ph = phases[k];
+          if (!ph.pass) return ChunkRange(0, n, vertex_grain);
+          const ConstraintGroup& g = ph.pass->group;
+          return ChunkRange(0, g.colour_offsets[ph.colour + 1] - g.colour_offsets[ph.colour], grain);
+        },
+        [&](std::size_t k, const ChunkRange& range) {
+          const Phase& ph = phases[k];
+          if (!ph.pass) {
+            for (std::size_t i = range.begin(); i != range.end(); ++i) {
+              if (ph.colour == 0) soa.x[i] = p[i].x(), soa.y[i] = p[i].y(), soa.z[i] = p[i].z();
+              else p[i] = Vec3(soa.x[i], soa.y[i], soa.z[i]);
+            }
+            return;
+          }
+          const ConstraintGroup& g = ph.pass->group;
+          const float alpha_tilde = ph.pass->compliance / (dt_s * dt_s);
+          const auto first_quad = g.quads.begin() + static_cast<std::ptrdiff_t>(g.quad_offsets[ph.colour]),
+                     last_quad = g.quads.begin() + static_cast<std::ptrdiff_t>(g.quad_offsets[ph.colour + 1]);
+          const std::size_t offset = g.colour_offsets[ph.colour];
+          auto by_at = [](const LaneQuad& q, std::size_t j) { return q.at < j; };
+          auto past_quad = [&](std::size_t j) {  // j, or the end of the quad j falls inside
+            const auto q = std::lower_bound(first_quad, last_quad, j, by_at);  // the first at >= j
+            if (q == first_quad) return j;
+            const std::size_t before = std::prev(q)->at;  // the last quad starting before j
+            return j < before + 4 ? before + 4 : j;
+          };
+          const std::size_t begin = past_quad(offset + range.begin()), end = past_quad(offset + range.end());
+          auto q = std::lower_bound(first_quad, last_quad, begin, by_at);
+          for (std::size_t j = begin; j < end;) {
+            if (q != last_quad && q->at == j) {
+              kernel.quad(*q++, &g.constraints[j], splat(alpha_tilde), &ph.pass->lambda[j]);
+              j += 4;
+            } else {
+              kernel.single(g.constraints[j], alpha_tilde, ph.pass->lambda[j]);
+              ++j;
+            }
+          }
+        });
+  };
+  std::size_t count = 0;
+  auto add = [&](Phase ph) {
+    phases[count++] = ph;
+    if (count == kBatch) run(std::exchange(count, 0));
+  };
+  add({nullptr, 0});
+  for (const GroupPass& pass : passes)
+    for (std::size_t c = 0; c < pass.group.colour_count(); ++c) add({&pass, c});
+  add({nullptr, 1});
+  if (count > 0) run(count);
 }
 
 void project_group(const ConstraintGroup& group, std::span<Vec3> p, std::span<const float> inv_mass,
-                   float compliance, float dt_s, std::span<float> lambda) {
+                   float compliance, float dt_s, std::span<float> lambda, SoaPositions& soa) {
   const GroupPass pass{group, compliance, lambda};
-  project_groups({&pass, 1}, p, inv_mass, dt_s);
+  project_groups({&pass, 1}, p, inv_mass, dt_s, soa);
 }
 
 }  // namespace drape

@@ -11,6 +11,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #if defined(__SSE__)
 #include <xmmintrin.h>
 #endif
@@ -29,6 +30,63 @@ inline F4 sqrt(F4 v) {
   return std::bit_cast<F4>(_mm_sqrt_ps(std::bit_cast<__m128>(v)));
 #else
   return F4{std::sqrt(v[0]), std::sqrt(v[1]), std::sqrt(v[2]), std::sqrt(v[3])};
+#endif
+}
+
+/// Whether every lane of a comparison holds.
+inline bool all(M4 m) {
+#if defined(__SSE__)
+  return _mm_movemask_ps(std::bit_cast<__m128>(m)) == 0xF;
+#else
+  return m[0] && m[1] && m[2] && m[3];
+#endif
+}
+
+/// Four consecutive floats from p (no alignment asked), and back.
+inline F4 load(const float* p) {
+  F4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void store(float* p, F4 v) { std::memcpy(p, &v, sizeof v); }
+/// Of eight consecutive floats lo, hi: the four at even places, and the four at odd places.
+inline F4 even(F4 lo, F4 hi) {
+#if defined(__SSE__)
+  return std::bit_cast<F4>(_mm_shuffle_ps(std::bit_cast<__m128>(lo), std::bit_cast<__m128>(hi), _MM_SHUFFLE(2, 0, 2, 0)));
+#else
+  return F4{lo[0], lo[2], hi[0], hi[2]};
+#endif
+}
+inline F4 odd(F4 lo, F4 hi) {
+#if defined(__SSE__)
+  return std::bit_cast<F4>(_mm_shuffle_ps(std::bit_cast<__m128>(lo), std::bit_cast<__m128>(hi), _MM_SHUFFLE(3, 1, 3, 1)));
+#else
+  return F4{lo[1], lo[3], hi[1], hi[3]};
+#endif
+}
+/// even and odd undone: the eight floats whose even places are e and odd places o, as lo, hi.
+inline void interleave(F4 e, F4 o, F4& lo, F4& hi) {
+#if defined(__SSE__)
+  lo = std::bit_cast<F4>(_mm_unpacklo_ps(std::bit_cast<__m128>(e), std::bit_cast<__m128>(o)));
+  hi = std::bit_cast<F4>(_mm_unpackhi_ps(std::bit_cast<__m128>(e), std::bit_cast<__m128>(o)));
+#else
+  lo = F4{e[0], o[0], e[1], o[1]};
+  hi = F4{e[2], o[2], e[3], o[3]};
+#endif
+}
+
+/// The 4 x 4 matrix whose rows are v[0..3], transposed in place.
+inline void transpose(F4 (&v)[4]) {
+#if defined(__SSE__)
+  __m128 r0 = std::bit_cast<__m128>(v[0]), r1 = std::bit_cast<__m128>(v[1]), r2 = std::bit_cast<__m128>(v[2]),
+         r3 = std::bit_cast<__m128>(v[3]);
+  _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+  v[0] = std::bit_cast<F4>(r0), v[1] = std::bit_cast<F4>(r1), v[2] = std::bit_cast<F4>(r2), v[3] = std::bit_cast<F4>(r3);
+#else
+  F4 t[4];
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) t[i][j] = v[j][i];
+  for (int i = 0; i < 4; ++i) v[i] = t[i];
 #endif
 }
 
