@@ -168,10 +168,10 @@ void expect_quads_hold(const ConstraintGroup& g, std::size_t vertex_count, const
       }
       if (quad.paired) EXPECT_EQ(quad.second, quad.first + s / 2) << name << " quad " << q;
       else EXPECT_GE(quad.second, quad.first + 4 * s) << name << " quad " << q << ": its blocks overlap";
-      for (Index v : blocks)
-        if (!own.count(v)) {
-          EXPECT_EQ(uses_in_colour(g, c, v), 0u) << name << " quad " << q << " block place " << v;
-        }
+      for (Index v : blocks) {
+        if (own.count(v)) continue;
+        EXPECT_EQ(uses_in_colour(g, c, v), 0u) << name << " quad " << q << " block place " << v;
+      }
     }
   }
 }
