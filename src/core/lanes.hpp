@@ -1,6 +1,7 @@
 #pragma once
 // Four floats in one register (the GCC/Clang vector extension: SSE on x86-64, NEON on arm64), for
-// the contact search's closed forms on four elements at a time. Each operation is the IEEE one of
+// four elements at a time: the contact search's closed forms, stable's cells and vertex contacts,
+// the constraint pass's quads (with block loads and stores). Each operation is the IEEE one of
 // the scalar code, lane by lane, and the core is built without contraction into fused
 // multiply-adds (CMakeLists.txt), so a lane's result is the scalar code's to the bit wherever the
 // operations are written in its order. Eigen sums a 3-vector's dot product as x + (y + z): dot()
