@@ -59,7 +59,7 @@ struct GroupPass {
 /// (the constraints of one colour touch disjoint vertices). The colours run as phases of one
 /// parallel region (parallel_phases), on the positions copied into `soa`: a colour's quads
 /// (LaneQuad) four constraints at a time with whole-block loads and stores, its other
-/// constraints one lane at a time in the same code.
+/// constraints one at a time by project_ends.
 void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::span<const float> inv_mass,
                     float dt_s, SoaPositions& soa);
 /// project_groups with a single pass.

@@ -49,16 +49,18 @@ std::uint64_t edge_key(Index a, Index b) {
   return (static_cast<std::uint64_t>(a) << 32) | b;
 }
 
-/// Orders one colour's constraints for the four-lane pass and appends its quads to `quads`: each
-/// taken with its lower vertex first, ordered by the step between its ends and then by that vertex,
-/// so the constraints along a grid row sit side by side; `offset` is the colour's first place in
-/// its group.
+/// A constraint's lower and higher end, and the step between them.
+Index low(const DistanceConstraint& c) { return std::min(c.a, c.b); }
+Index high(const DistanceConstraint& c) { return std::max(c.a, c.b); }
+Index step(const DistanceConstraint& c) { return high(c) - low(c); }
+
+/// Orders one colour's constraints for the four-lane pass and appends its quads to `quads`: the
+/// constraints ordered by the step between their ends and then by their lower end, so those along
+/// a grid row sit side by side; `offset` is the colour's first place in its group.
 void arrange_for_lanes(std::span<DistanceConstraint> colour, std::size_t offset, std::size_t vertex_count,
                        std::vector<LaneQuad>& quads) {
-  auto low = [](const DistanceConstraint& c) { return std::min(c.a, c.b); };
-  auto high = [](const DistanceConstraint& c) { return std::max(c.a, c.b); };
   std::stable_sort(colour.begin(), colour.end(), [&](const DistanceConstraint& x, const DistanceConstraint& y) {
-    return std::pair(high(x) - low(x), low(x)) < std::pair(high(y) - low(y), low(y));
+    return std::pair(step(x), low(x)) < std::pair(step(y), low(y));
   });
   std::vector<bool> touched(vertex_count, false);
   for (const DistanceConstraint& c : colour) touched[c.a] = touched[c.b] = true;
@@ -106,10 +108,9 @@ std::vector<std::vector<std::size_t>> step_classes(const std::vector<DistanceCon
   std::map<std::tuple<Index, Index, unsigned>, std::vector<std::size_t>> classes;
   std::map<std::pair<Index, Index>, unsigned> seen;
   for (std::size_t k = 0; k < constraints.size(); ++k) {
-    const Index low = std::min(constraints[k].a, constraints[k].b), high = std::max(constraints[k].a, constraints[k].b);
-    if (low == high) return {};
-    const Index step = high - low;
-    classes[{seen[{low, high}]++, (low / step) % 2, step}].push_back(k);
+    const DistanceConstraint& c = constraints[k];
+    if (step(c) == 0) return {};
+    classes[{seen[{low(c), high(c)}]++, (low(c) / step(c)) % 2, step(c)}].push_back(k);
     if (classes.size() > kMaxClasses) return {};
   }
   std::vector<std::vector<std::size_t>> out;
@@ -144,12 +145,12 @@ ConstraintGroup colour_constraints(std::vector<DistanceConstraint> constraints, 
     // its constraints step through the grid's rows as the four-lane pass wants.
     std::vector<Index> vertices, step_of;  // step_of[c]: the step of colour c's classes
     for (const std::vector<std::size_t>& members : classes) {
-      const DistanceConstraint& first = constraints[members.front()];
-      const Index step = std::max(first.a, first.b) - std::min(first.a, first.b);
+      const Index class_step = step(constraints[members.front()]);
       vertices.clear();
       for (std::size_t k : members) vertices.insert(vertices.end(), {constraints[k].a, constraints[k].b});
-      const std::size_t c = take_colour(vertices, [&](std::size_t k) { return k >= step_of.size() || step_of[k] == step; });
-      if (c == step_of.size()) step_of.push_back(step);
+      const std::size_t c =
+          take_colour(vertices, [&](std::size_t k) { return k >= step_of.size() || step_of[k] == class_step; });
+      if (c == step_of.size()) step_of.push_back(class_step);
       for (std::size_t k : members) colour_of[k] = c;
     }
   } else {

@@ -81,30 +81,28 @@ struct LaneKernel {
   float* coordinate[3] = {q.x.data(), q.y.data(), q.z.data()};
 
   /// One quad: its blocks loaded whole, its lanes projected, the blocks stored whole (their other
-  /// places as they were).
+  /// places as they were). A paired quad's second ends are a column of its first ends' blocks.
   template <int Stride, bool Paired>
   [[gnu::always_inline]] void quad(const LaneQuad& quad, F4 rest, F4 alpha_tilde, F4& lambda) const {
     constexpr int second_column = Paired ? Stride / 2 : 0;
     using Block = BlockColumns<Stride>;
-    Block a[3] = {Block(coordinate[0] + quad.first), Block(coordinate[1] + quad.first), Block(coordinate[2] + quad.first)};
+    using Blocks = std::array<Block, 3>;
+    auto blocks_from = [&](Index first) {
+      return Blocks{Block(coordinate[0] + first), Block(coordinate[1] + first), Block(coordinate[2] + first)};
+    };
+    auto column = [](const Blocks& b, int c) { return V3{b[0].v[c], b[1].v[c], b[2].v[c]}; };
+    auto put = [](Blocks& b, int c, const V3& v) { b[0].v[c] = v.x, b[1].v[c] = v.y, b[2].v[c] = v.z; };
+    Blocks a = blocks_from(quad.first);
+    Blocks own_b = Paired ? Blocks{a} : blocks_from(quad.second);
+    Blocks& b = Paired ? a : own_b;
     const Block w_first(inv_mass.data() + quad.first);
-    if constexpr (Paired) {
-      LaneEnds e{{a[0].v[0], a[1].v[0], a[2].v[0]},
-                 {a[0].v[second_column], a[1].v[second_column], a[2].v[second_column]},
-                 w_first.v[0], w_first.v[second_column]};
-      project_lanes(e, rest, alpha_tilde, lambda);
-      a[0].v[0] = e.a.x, a[1].v[0] = e.a.y, a[2].v[0] = e.a.z;
-      a[0].v[second_column] = e.b.x, a[1].v[second_column] = e.b.y, a[2].v[second_column] = e.b.z;
-    } else {
-      Block b[3] = {Block(coordinate[0] + quad.second), Block(coordinate[1] + quad.second),
-                    Block(coordinate[2] + quad.second)};
-      const Block w_second(inv_mass.data() + quad.second);
-      LaneEnds e{{a[0].v[0], a[1].v[0], a[2].v[0]}, {b[0].v[0], b[1].v[0], b[2].v[0]}, w_first.v[0], w_second.v[0]};
-      project_lanes(e, rest, alpha_tilde, lambda);
-      a[0].v[0] = e.a.x, a[1].v[0] = e.a.y, a[2].v[0] = e.a.z;
-      b[0].v[0] = e.b.x, b[1].v[0] = e.b.y, b[2].v[0] = e.b.z;
+    const Block w_second = Paired ? w_first : Block(inv_mass.data() + quad.second);
+    LaneEnds e{column(a, 0), column(b, second_column), w_first.v[0], w_second.v[second_column]};
+    project_lanes(e, rest, alpha_tilde, lambda);
+    put(a, 0, e.a);
+    put(b, second_column, e.b);
+    if constexpr (!Paired)
       for (int k = 0; k < 3; ++k) b[k].store_to(coordinate[k] + quad.second);
-    }
     for (int k = 0; k < 3; ++k) a[k].store_to(coordinate[k] + quad.first);
   }
 
@@ -147,27 +145,30 @@ void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::s
   constexpr std::size_t grain = 256, vertex_grain = 2048;
   constexpr std::size_t kBatch = 32;  // phases per entry into the scheduler (a grid's group has 8-12 colours)
   struct Phase {
-    const GroupPass* pass = nullptr;  ///< none: a copy, into soa when `colour` is 0, back when 1
+    enum class Kind { CopyIn, Colour, CopyBack } kind;
+    const GroupPass* pass = nullptr;  ///< a Colour's
     std::size_t colour = 0;
   };
   std::array<PhaseCounters, kBatch> counters;
-  std::array<Phase, kBatch> phases;
+  std::array<Phase, kBatch> phases{};
   auto run = [&](std::size_t count) {
     parallel_phases(
         std::span(counters).first(count), grain,
         [&](std::size_t k) {
           const Phase& ph = phases[k];
-          if (!ph.pass) return ChunkRange(0, n, vertex_grain);
+          if (ph.kind != Phase::Kind::Colour) return ChunkRange(0, n, vertex_grain);
           const ConstraintGroup& g = ph.pass->group;
           return ChunkRange(0, g.colour_offsets[ph.colour + 1] - g.colour_offsets[ph.colour], grain);
         },
         [&](std::size_t k, const ChunkRange& range) {
           const Phase& ph = phases[k];
-          if (!ph.pass) {
-            for (std::size_t i = range.begin(); i != range.end(); ++i) {
-              if (ph.colour == 0) soa.x[i] = p[i].x(), soa.y[i] = p[i].y(), soa.z[i] = p[i].z();
-              else p[i] = Vec3(soa.x[i], soa.y[i], soa.z[i]);
-            }
+          if (ph.kind == Phase::Kind::CopyIn) {
+            for (std::size_t i = range.begin(); i != range.end(); ++i)
+              soa.x[i] = p[i].x(), soa.y[i] = p[i].y(), soa.z[i] = p[i].z();
+            return;
+          }
+          if (ph.kind == Phase::Kind::CopyBack) {
+            for (std::size_t i = range.begin(); i != range.end(); ++i) p[i] = Vec3(soa.x[i], soa.y[i], soa.z[i]);
             return;
           }
           const ConstraintGroup& g = ph.pass->group;
@@ -200,10 +201,10 @@ void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::s
     phases[count++] = ph;
     if (count == kBatch) run(std::exchange(count, 0));
   };
-  add({nullptr, 0});
+  add({Phase::Kind::CopyIn});
   for (const GroupPass& pass : passes)
-    for (std::size_t c = 0; c < pass.group.colour_count(); ++c) add({&pass, c});
-  add({nullptr, 1});
+    for (std::size_t c = 0; c < pass.group.colour_count(); ++c) add({Phase::Kind::Colour, &pass, c});
+  add({Phase::Kind::CopyBack});
   if (count > 0) run(count);
 }
 
