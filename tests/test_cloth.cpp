@@ -256,3 +256,52 @@ TEST(Constraints, LanePassIsTheSequentialPassToTheBit) {
     }
   }
 }
+
+// max_strain runs in parallel chunks, four constraints at a time: it must find what one loop over
+// the constraints finds, the first largest |length / rest - 1| and its first vertex, on any number
+// of threads, with ties, constraints of no rest length and a vertex that is not finite.
+TEST(Constraints, MaxStrainIsTheFirstLargestOfOneLoop) {
+  GridSpec spec;  // 30,000-odd constraints: several chunks
+  spec.columns = 101;
+  spec.rows = 97;
+  const ClothMesh mesh = make_grid(spec);
+  ClothTopology topo = build_topology(mesh);
+  ConstraintGroup& group = topo.stretch;
+  group.constraints[3].rest = 0.0f;  // skipped
+  // A tie: an interior constraint along a row, again at the end with its ends swapped (the same
+  // strain, another vertex). Stretched three times its length below, it is the largest (its end's
+  // other constraints stretch less).
+  const auto along_row = std::find_if(group.constraints.begin() + 1000, group.constraints.end(),
+                                      [](const DistanceConstraint& c) { return c.b == c.a + 1; });
+  ASSERT_NE(along_row, group.constraints.end());
+  const DistanceConstraint tied = *along_row;
+  group.constraints.push_back({tied.b, tied.a, tied.rest});
+  std::mt19937 rng(5);
+  std::normal_distribution<float> jitter(0.0f, 0.002f);
+  auto one_loop = [&](std::span<const Vec3> x) {
+    StrainPeak peak;
+    for (const DistanceConstraint& c : group.constraints) {
+      if (c.rest <= 0.0f) continue;
+      const float strain = std::abs((x[c.a] - x[c.b]).norm() / c.rest - 1.0f);
+      if (strain > peak.strain) peak = {strain, c.a};
+    }
+    return peak;
+  };
+  for (int trial = 0; trial < 3; ++trial) {
+    std::vector<Vec3> x = mesh.positions;
+    for (Vec3& p : x) p += Vec3(jitter(rng), jitter(rng), jitter(rng));
+    if (trial == 1) x[tied.b] = x[tied.a] + 3.0f * (x[tied.b] - x[tied.a]);  // the largest, twice
+    if (trial == 2) x[17] = Vec3(std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f);
+    const StrainPeak expected = one_loop(x);
+    for (const int threads : {1, 2}) {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+      const StrainPeak peak = max_strain(group, x);
+      EXPECT_EQ(std::memcmp(&peak.strain, &expected.strain, sizeof(float)), 0)
+          << "trial " << trial << ", threads " << threads << ": " << peak.strain << " vs " << expected.strain;
+      EXPECT_EQ(peak.vertex, expected.vertex) << "trial " << trial << ", threads " << threads;
+    }
+    if (trial == 1) {
+      EXPECT_EQ(expected.vertex, tied.a) << "the tie goes to the first";
+    }
+  }
+}

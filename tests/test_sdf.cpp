@@ -2,7 +2,9 @@
 #include <drape/sdf.hpp>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
+#include <cstring>
 #include <random>
 
 using namespace drape;
@@ -100,4 +102,38 @@ TEST(Sdf, SolidsTakeTheMinimum) {
   std::vector<Solid> solids{{"ground", Shape{Plane{}, {}}, 0.0f}, {"ball", Shape{Sphere{0.25f}, {}}, 0.5f}};
   EXPECT_FLOAT_EQ(sample_solids(solids, Vec3(0, 0.3f, 0)).phi, 0.05f);
   EXPECT_FLOAT_EQ(sample_solids(solids, Vec3(2, 0.1f, 0)).phi, 0.1f);
+}
+
+// nearest_solids samples spheres four points at a time (src/core/sphere_field.hpp), the other
+// solids one at a time: every point's sample and solid must be nearest_solid's to the bit, on
+// any number of threads, for points at the centre, on the surface, far off and not finite.
+TEST(Sdf, NearestSolidsIsNearestSolidToTheBit) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  Transform moved;
+  moved.translation = Vec3(0.1f, -0.2f, 0.05f);
+  moved.rotation = axis_angle_degrees(Vec3(1, 2, 3), 37.0f);
+  moved.scale = 1.7f;
+  const std::vector<std::vector<Solid>> scenes = {
+      {{"ball", Shape{Sphere{0.25f}, moved}, 0.5f}},
+      {{"ground", Shape{Plane{}, {}}, 0.0f}, {"ball", Shape{Sphere{0.25f}, {}}, 0.5f},
+       {"box", Shape{Box{Vec3(0.3f, 0.05f, 0.2f)}, moved}, 0.1f}}};
+  std::vector<Vec3> points(5003);  // not a multiple of four: the last ones one at a time
+  for (Vec3& x : points) x = Vec3(u(rng), u(rng), u(rng));
+  points[7] = moved.translation;  // the centre, where the gradient falls back to +y
+  points[8] = Vec3::Zero();
+  points[9] = Vec3(std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f);
+  points[10] = Vec3(std::numeric_limits<float>::infinity(), 0.0f, 0.0f);
+  for (const std::vector<Solid>& solids : scenes) {
+    for (const int threads : {1, 2}) {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+      std::vector<SolidSample> all(points.size());
+      nearest_solids(solids, points, all);
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        const SolidSample one = nearest_solid(solids, points[i]);
+        ASSERT_EQ(all[i].solid, one.solid) << solids.size() << " solids, point " << i;
+        ASSERT_EQ(std::memcmp(&all[i].sdf, &one.sdf, sizeof(SdfSample)), 0) << solids.size() << " solids, point " << i;
+      }
+    }
+  }
 }

@@ -11,16 +11,6 @@
 
 namespace drape {
 
-StrainPeak max_strain(const ConstraintGroup& group, std::span<const Vec3> x) {
-  StrainPeak peak;
-  for (const DistanceConstraint& c : group.constraints) {
-    if (c.rest <= 0.0f) continue;
-    const float strain = std::abs((x[c.a] - x[c.b]).norm() / c.rest - 1.0f);
-    if (strain > peak.strain) peak = {strain, c.a};
-  }
-  return peak;
-}
-
 namespace {
 
 using namespace lanes;
@@ -212,6 +202,39 @@ void project_group(const ConstraintGroup& group, std::span<Vec3> p, std::span<co
                    float compliance, float dt_s, std::span<float> lambda, SoaPositions& soa) {
   const GroupPass pass{group, compliance, lambda};
   project_groups({&pass, 1}, p, inv_mass, dt_s, soa);
+}
+
+StrainPeak max_strain(const ConstraintGroup& group, std::span<const Vec3> x) {
+  using namespace lanes;
+  const std::span<const DistanceConstraint> constraints(group.constraints);
+  // In order within each chunk and the chunks joined left to right, the first on ties: the first
+  // largest, as one loop over the constraints finds it (the deterministic fold always joins its
+  // chunks, so a test on any thread count meets the join). Four strains at a time, each
+  // |(x_a - x_b).norm() / rest - 1| to the bit (lanes.hpp).
+  auto later_if_larger = [](const StrainPeak& earlier, const StrainPeak& later) {
+    return later.strain > earlier.strain ? later : earlier;
+  };
+  return parallel_deterministic_fold(
+      0, constraints.size(), 4096, StrainPeak{},
+      [&](const ChunkRange& range, StrainPeak peak) {
+        auto take = [&](const DistanceConstraint& c, float strain) {
+          if (c.rest > 0.0f && strain > peak.strain) peak = {strain, c.a};
+        };
+        std::size_t j = range.begin();
+        for (; j + 4 <= range.end(); j += 4) {
+          const DistanceConstraint* c = &constraints[j];
+          const Index a[4] = {c[0].a, c[1].a, c[2].a, c[3].a}, b[4] = {c[0].b, c[1].b, c[2].b, c[3].b};
+          const V3 d = V3::gather(x.data(), a) - V3::gather(x.data(), b);
+          const F4 ratio = lanes::sqrt(dot(d, d)) / F4{c[0].rest, c[1].rest, c[2].rest, c[3].rest} - splat(1.0f);
+          for (int k = 0; k < 4; ++k) take(c[k], std::abs(ratio[k]));
+        }
+        for (; j < range.end(); ++j) {
+          const DistanceConstraint& c = constraints[j];
+          take(c, std::abs((x[c.a] - x[c.b]).norm() / c.rest - 1.0f));
+        }
+        return peak;
+      },
+      later_if_larger);
 }
 
 }  // namespace drape

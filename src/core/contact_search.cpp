@@ -329,24 +329,10 @@ void parallel_elements(std::size_t count, F&& per_element, AtomicStats& totals) 
 template <class S>
 void sample_vertices(const S& shape, std::span<const Vec3> x, std::span<float> phi, std::span<Vec3> grad) {
   parallel_chunks(0, x.size(), 512, [&](const ChunkRange& range) {
-    std::size_t i = range.begin();
-    if constexpr (std::is_same_v<S, TypedShape<Sphere>>) {
-      const SphereLanes sphere{shape};
-      for (; i + 4 <= range.end(); i += 4) {
-        const Index at[4] = {static_cast<Index>(i), static_cast<Index>(i + 1), static_cast<Index>(i + 2),
-                             static_cast<Index>(i + 3)};
-        const SphereLanes::Field field = sphere.sample(lanes::V3::gather(x.data(), at));
-        for (int k = 0; k < 4; ++k) {
-          phi[i + static_cast<std::size_t>(k)] = field.phi[k];
-          grad[i + static_cast<std::size_t>(k)] = field.grad.lane(k);
-        }
-      }
-    }
-    for (; i < range.end(); ++i) {
-      const SdfSample sdf = shape.sample(x[i]);
+    for_each_sample(shape, x, range.begin(), range.end(), [&](std::size_t i, const SdfSample& sdf) {
       phi[i] = sdf.phi;
       grad[i] = sdf.grad;
-    }
+    });
   });
 }
 

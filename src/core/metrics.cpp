@@ -1,6 +1,7 @@
 #include <drape/metrics.hpp>
 
 #include <drape/constraints.hpp>
+#include <drape/parallel.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -40,49 +41,69 @@ SubstepMetrics MetricsRecorder::record(double t, const ClothState& state, std::s
   row.contacts = contacts;
   row.centre_y = state.x[topology_.center_vertex].y();
 
-  double displacement = 0.0, contact_dphi_sq = 0.0;
-  std::size_t contact_pairs = 0;
-  Vec3 centroid = Vec3::Zero();
   if (in_window) ++acc_.window_samples;
   // The solids as the stepper placed them at this substep: phi in their frames at time t.
   nearest_.resize(n);
   nearest_solids(solids_, state.x, nearest_);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3& x = state.x[i];
-    displacement += (x - acc_.previous_x[i]).norm();
-    centroid += x;
-    const SolidSample& nearest = nearest_[i];
-    const SdfSample& sdf = nearest.sdf;
-    row.penetration = std::max(row.penetration, -sdf.phi);
-    const bool in_contact = sdf.phi < band;
-    if (in_contact && acc_.previous_phi[i] < band) {
-      const double dphi = static_cast<double>(sdf.phi) - acc_.previous_phi[i];
-      contact_dphi_sq += dphi * dphi;
-      ++contact_pairs;
-      if (in_window) {
-        acc_.jitter_sum_sq += dphi * dphi;
-        const double vn = sdf.grad.dot(state.v[i] - solids_[nearest.solid].surface_velocity(x));
-        acc_.normal_speed_sum_sq += vn * vn;
-        ++acc_.jitter_count;
-      }
+  // Each vertex updates its own entries of acc_; the sums over vertices are split the same way for
+  // any thread count, so they too are the same to the bit.
+  struct Sums {
+    double displacement = 0.0, contact_dphi_sq = 0.0, jitter_sq = 0.0, normal_speed_sq = 0.0;
+    std::size_t contact_pairs = 0, jitter_count = 0;
+    float penetration = 0.0f;
+    Sums operator+(const Sums& o) const {
+      return {displacement + o.displacement, contact_dphi_sq + o.contact_dphi_sq, jitter_sq + o.jitter_sq,
+              normal_speed_sq + o.normal_speed_sq,  contact_pairs + o.contact_pairs,
+              jitter_count + o.jitter_count,        std::max(penetration, o.penetration)};
     }
-    if (in_window) {
-      if (!in_contact) acc_.always_in_contact[i] = 0;
-      // Welford's update of the mean and second moment of phi over the window.
-      const double delta = sdf.phi - acc_.phi_mean[i];
-      acc_.phi_mean[i] += delta / static_cast<double>(acc_.window_samples);
-      acc_.phi_m2[i] += delta * (sdf.phi - acc_.phi_mean[i]);
-    }
-    acc_.previous_phi[i] = sdf.phi;
-    acc_.previous_x[i] = x;
-  }
-  row.penetration = std::max(row.penetration, 0.0f);
-  row.mean_displacement = n > 0 ? static_cast<float>(displacement / static_cast<double>(n)) : 0.0f;
-  if (contact_pairs > 0) row.contact_normal_rms = static_cast<float>(std::sqrt(contact_dphi_sq / static_cast<double>(contact_pairs)));
+  };
+  const Sums sums = parallel_deterministic_fold(
+      0, n, 2048, Sums{},
+      [&](const ChunkRange& range, Sums sum) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+          const Vec3& x = state.x[i];
+          sum.displacement += (x - acc_.previous_x[i]).norm();
+          const SolidSample& nearest = nearest_[i];
+          const SdfSample& sdf = nearest.sdf;
+          sum.penetration = std::max(sum.penetration, -sdf.phi);
+          const bool in_contact = sdf.phi < band;
+          if (in_contact && acc_.previous_phi[i] < band) {
+            const double dphi = static_cast<double>(sdf.phi) - acc_.previous_phi[i];
+            sum.contact_dphi_sq += dphi * dphi;
+            ++sum.contact_pairs;
+            if (in_window) {
+              sum.jitter_sq += dphi * dphi;
+              const double vn = sdf.grad.dot(state.v[i] - solids_[nearest.solid].surface_velocity(x));
+              sum.normal_speed_sq += vn * vn;
+              ++sum.jitter_count;
+            }
+          }
+          if (in_window) {
+            if (!in_contact) acc_.always_in_contact[i] = 0;
+            // Welford's update of the mean and second moment of phi over the window.
+            const double delta = sdf.phi - acc_.phi_mean[i];
+            acc_.phi_mean[i] += delta / static_cast<double>(acc_.window_samples);
+            acc_.phi_m2[i] += delta * (sdf.phi - acc_.phi_mean[i]);
+          }
+          acc_.previous_phi[i] = sdf.phi;
+          acc_.previous_x[i] = x;
+        }
+        return sum;
+      },
+      std::plus<>());
+  acc_.jitter_sum_sq += sums.jitter_sq;
+  acc_.normal_speed_sum_sq += sums.normal_speed_sq;
+  acc_.jitter_count += sums.jitter_count;
+  row.penetration = std::max(sums.penetration, 0.0f);
+  row.mean_displacement = n > 0 ? static_cast<float>(sums.displacement / static_cast<double>(n)) : 0.0f;
+  if (sums.contact_pairs > 0)
+    row.contact_normal_rms = static_cast<float>(std::sqrt(sums.contact_dphi_sq / static_cast<double>(sums.contact_pairs)));
   if (after_landing) acc_.max_penetration = std::max(acc_.max_penetration, row.penetration);
 
   if (in_window) acc_.max_strain = std::max(acc_.max_strain, max_strain(topology_.stretch, state.x).strain);
   if (config_.slide_direction && n > 0) {
+    Vec3 centroid = Vec3::Zero();
+    for (const Vec3& x : state.x) centroid += x;
     centroid /= static_cast<float>(n);
     row.downhill = (centroid - acc_.centroid0).dot(*config_.slide_direction);
     if (t >= config_.slide_begin && t <= config_.slide_end) {

@@ -2,6 +2,8 @@
 
 #include <drape/parallel.hpp>
 
+#include "sphere_field.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -40,10 +42,9 @@ void nearest_solids(const std::vector<Solid>& solids, std::span<const Vec3> x, s
       out[i] = {{std::numeric_limits<float>::infinity(), Vec3::UnitY()}, 0};
     for (std::size_t k = 0; k < solids.size(); ++k) {
       solids[k].shape.visit([&](const auto& shape) {
-        for (std::size_t i = range.begin(); i != range.end(); ++i) {
-          const SdfSample c = shape.sample(x[i]);
+        for_each_sample(shape, x, range.begin(), range.end(), [&](std::size_t i, const SdfSample& c) {
           if (c.phi < out[i].sdf.phi) out[i] = {c, k};
-        }
+        });
       });
     }
   });

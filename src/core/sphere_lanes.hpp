@@ -3,23 +3,15 @@
 // search's deepest points of faces and edges and its vertex samples, and the stable response's
 // vertex contacts inside the solve. Each lane is the scalar code's result to the bit (tested).
 #include <drape/contact_search.hpp>
-#include <drape/sdf.hpp>
 
-#include "lanes.hpp"
+#include "sphere_field.hpp"
 
 namespace drape {
 
 /// The sphere's deepest points of four faces or edges at once: closed_form's projection of the
-/// centre and TypedShape::sample, written lane-wise in their order of operations (lanes.hpp), so
-/// each lane is closed_form's result to the bit (tested against it).
-struct SphereLanes {
-  const TypedShape<Sphere>& shape;
-  lanes::V3 centre = lanes::V3::splat(shape.transform.translation);
-
-  struct Field {
-    lanes::F4 phi;
-    lanes::V3 grad;
-  };
+/// centre, written lane-wise in its order of operations (lanes.hpp), and the field there
+/// (SphereField), so each lane is closed_form's result to the bit (tested against it).
+struct SphereLanes : SphereField {
   struct Deepest {
     lanes::V3 point, bary;
     Field field;
@@ -67,26 +59,6 @@ struct SphereLanes {
     const F4 t = select(len2 > zero, select(t0 < zero, zero, select(one < t0, one, t0)), zero);
     const V3 point = a + t * ab;
     return {point, {one - t, t, zero}, sample(point)};
-  }
-
-  /// TypedShape<Sphere>::sample at four points.
-  Field sample(const lanes::V3& point) const {
-    using namespace lanes;
-    const V3 d = point - centre;
-    const F4 inverse_scale = splat(shape.inverse_scale);
-    auto along = [&](const Vec3& axis) {
-      return inverse_scale * ((splat(axis.x()) * d.x + splat(axis.y()) * d.y) + splat(axis.z()) * d.z);
-    };
-    const V3 local{along(shape.axes[0]), along(shape.axes[1]), along(shape.axes[2])};
-    const F4 n = lanes::sqrt(dot(local, local));
-    const F4 phi = (n - splat(shape.geometry.radius)) * splat(shape.transform.scale);
-    const M4 has_direction = n > splat(0.0f);
-    const V3 direction = select(has_direction, (splat(1.0f) / n) * local, V3::splat(Vec3::UnitY()));
-    auto component = [&](int k) {
-      return (direction.x * splat(shape.axes[0][k]) + direction.y * splat(shape.axes[1][k])) +
-             direction.z * splat(shape.axes[2][k]);
-    };
-    return {phi, {component(0), component(1), component(2)}};
   }
 };
 
