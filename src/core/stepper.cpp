@@ -17,6 +17,12 @@ double seconds_since(Clock::time_point start) {
 /// Vertices per chunk of the stepper's own loops (a few nanoseconds of work each).
 constexpr std::size_t kVertexGrain = 2048;
 
+/// The coordinates of a range of vertices as one array: for the loops whose operations are the same
+/// for each coordinate, four coordinates at a time.
+Eigen::Map<Eigen::ArrayXf> coordinates(std::vector<Vec3>& of, const ChunkRange& range) {
+  return {of[range.begin()].data(), 3 * static_cast<Eigen::Index>(range.size())};
+}
+
 }  // namespace
 
 void release(ClothState& state, const Vec3& v0, const StepSettings& settings) {
@@ -109,12 +115,14 @@ void Stepper::advance(ClothState& s) {
   const float rate = settings_.damping_in_use();
   const RigidMotion rigid = rate > 0.0f ? rigid_motion(s.x, s.v, s.inv_mass) : RigidMotion{};
   const float kept = kept_fraction(rate, h);
-  parallel_each(0, s.size(), kVertexGrain, [&](std::size_t i) {
-    if (s.inv_mass[i] > 0.0f) {
-      if (rate > 0.0f) s.v[i] = damped(s.v[i], s.x[i], rigid, kept);
-      s.v[i] += h * g;
+  parallel_chunks(0, s.size(), kVertexGrain, [&](const ChunkRange& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      if (s.inv_mass[i] > 0.0f) {
+        if (rate > 0.0f) s.v[i] = damped(s.v[i], s.x[i], rigid, kept);
+        s.v[i] += h * g;
+      }
     }
-    s.p[i] = s.x[i] + h * s.v[i];
+    coordinates(s.p, range) = coordinates(s.x, range) + h * coordinates(s.v, range);
   });
   stats_.predict_s = seconds_since(t0);
 
@@ -150,11 +158,12 @@ void Stepper::advance(ClothState& s) {
   // arithmetic: in float32 the difference of two positions metres from the origin loses ~1e-4 m/s
   // per substep, while the constraint correction alone is small and exact when nothing corrects it.
   // p_predicted is step 1's x + dt_s v again, to the bit (neither changed since): computed, not stored.
+  // Over the coordinates as one array: vertex by vertex, the divisions ran one at a time.
   t0 = Clock::now();
-  parallel_each(0, s.size(), kVertexGrain, [&](std::size_t i) {
-    const Vec3 predicted = s.x[i] + h * s.v[i];
-    s.v[i] += (s.p[i] - predicted) / h;
-    s.x[i] = s.p[i];
+  parallel_chunks(0, s.size(), kVertexGrain, [&](const ChunkRange& range) {
+    auto x = coordinates(s.x, range), v = coordinates(s.v, range), p = coordinates(s.p, range);
+    v += (p - (x + h * v)) / h;
+    x = p;
   });
   stats_.predict_s += seconds_since(t0);
 
