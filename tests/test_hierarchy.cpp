@@ -6,8 +6,11 @@
 #include <drape/stepper.hpp>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
 
 using namespace drape;
 
@@ -147,6 +150,33 @@ TEST(Hierarchy, SameResultForAnyThreadCount) {
     ASSERT_EQ(a.substeps[k].mean_displacement, b.substeps[k].mean_displacement) << "substep " << k;
   }
   EXPECT_EQ(a.metrics.max_strain, b.metrics.max_strain);
+}
+
+// A hierarchy as small as the curtain's is solved on the calling thread whatever the thread
+// count; one whose finest level holds thousands of particles shares its loops among the threads
+// (parallel_phases). That one too must end where one thread leaves it, to the bit.
+TEST(Hierarchy, LargeSolveSameForAnyThreadCount) {
+  const ClothMesh mesh = grid(121, 117);  // finest level 61 x 59 particles
+  const ClothTopology topo = build_topology(mesh);
+  HierarchySolver solver(topo, StepSettings::kHierarchyAll, 2);
+  std::vector<float> inv_mass(topo.vertex_count, 1.0f);
+  inv_mass[0] = inv_mass[500] = 0.0f;
+  std::mt19937 rng(7);
+  std::normal_distribution<float> jitter(0.0f, 0.01f);
+  std::vector<Vec3> start = mesh.positions;
+  for (Vec3& x : start) x = 1.05f * x + Vec3(jitter(rng), jitter(rng), jitter(rng));
+  std::vector<Vec3> expected;
+  for (const int threads : {1, 2}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    std::vector<Vec3> p = start;
+    for (int solve = 0; solve < 3; ++solve) solver.solve(p, inv_mass);
+    if (expected.empty()) {
+      expected = p;
+      EXPECT_NE(std::memcmp(p.data(), start.data(), p.size() * sizeof(Vec3)), 0) << "the solve must move the sheet";
+    } else {
+      EXPECT_EQ(std::memcmp(p.data(), expected.data(), p.size() * sizeof(Vec3)), 0) << threads << " threads";
+    }
+  }
 }
 
 TEST(Hierarchy, AutoIsOnForStableOnly) {

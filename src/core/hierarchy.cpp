@@ -43,6 +43,11 @@ AxisParents axis_parents(int k, const std::vector<int>& coarse) {
 
 /// A coarse level's colours are a few dozen constraints: cheaper on this thread than waking the others.
 constexpr std::size_t kGrain = 256;
+/// A hierarchy whose finest level has fewer particles is solved on the calling thread alone: its
+/// loops are too short to share. Shared, the particles moved between the cores' caches from loop to
+/// loop; `stable`'s constraint phase on two threads took 1.28 times as long at N = 64 (1,089
+/// particles), 1.18 at N = 96 (2,401), and 0.94 at N = 112 (3,249) as solved alone (2026-12-15).
+constexpr std::size_t kSharedParticles = 2800;
 
 /// |p_a - p_b| <= rest, by inverse masses; nothing when the pair is closer.
 inline void project_unilateral(Index a, Index b, float rest, std::span<Vec3> p, std::span<const float> inv_mass) {
@@ -315,6 +320,10 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
         break;
     }
   };
+  if (particles.size() < kSharedParticles) {
+    for (std::size_t k = 0; k < plan_.size(); ++k) run(k, range_of(k));
+    return;
+  }
   parallel_phases(std::span(counters_), kGrain, range_of, run);
 }
 
