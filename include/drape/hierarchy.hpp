@@ -25,7 +25,9 @@
 // viewer's grab pins a vertex live): a coarse particle weighs its own mass plus its children's
 // weighted masses, and is pinned where it or a child is; pinned vertices never move. Built once, with every scratch array, so a solve allocates
 // nothing; each colour is projected in parallel and every other loop writes disjoint entries, so the
-// result is the same for any thread count.
+// result is the same for any thread count. A hierarchy whose finest level has fewer than 2,800
+// particles (a grid under about 105 x 105) is solved on the calling thread: its loops are too short
+// to share.
 #include <drape/cloth.hpp>
 #include <drape/parallel.hpp>
 
