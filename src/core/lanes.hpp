@@ -1,7 +1,8 @@
 #pragma once
 // Four floats in one register (the GCC/Clang vector extension: SSE on x86-64, NEON on arm64), for
 // four elements at a time: the contact search's closed forms, stable's cells and vertex contacts,
-// the constraint pass's quads (with block loads and stores). Each operation is the IEEE one of
+// the constraint pass's quads (with block loads and stores), the solids' samples (sphere_field.hpp)
+// and the strain's maximum. Each operation is the IEEE one of
 // the scalar code, lane by lane, and the core is built without contraction into fused
 // multiply-adds (CMakeLists.txt), so a lane's result is the scalar code's to the bit wherever the
 // operations are written in its order. Eigen sums a 3-vector's dot product as x + (y + z): dot()
