@@ -89,6 +89,15 @@ struct PhaseCounters {
   std::atomic<std::uint32_t> done{0};
 };
 
+/// run(k, range_of(k)) over phases k = 0 .. phases - 1 in order, on the calling thread: what
+/// parallel_phases does on one thread, for work too short to share.
+template <class RangeOf, class Run>
+void serial_phases(std::size_t phases, RangeOf&& range_of, Run&& run) {
+  for (std::size_t k = 0; k < phases; ++k) {
+    const ChunkRange r = range_of(k);
+    if (!r.empty()) run(k, r);
+  }
+}
 /// run(k, ChunkRange) over phases k = 0 .. counters.size() - 1 in order, each phase's range
 /// (range_of(k), a ChunkRange) cut into one piece per thread: piece j of every phase goes to the
 /// same thread while all take part (each meets its own vertices again, in its own cache), and a
@@ -102,13 +111,7 @@ template <class RangeOf, class Run>
 void parallel_phases(std::span<PhaseCounters> counters, std::size_t grain, RangeOf&& range_of, Run&& run) {
   const std::size_t team = std::min<std::size_t>(threads_allowed(), 64);
   const std::size_t phases = counters.size();
-  if (team <= 1) {
-    for (std::size_t k = 0; k < phases; ++k) {
-      const ChunkRange r = range_of(k);
-      if (!r.empty()) run(k, r);
-    }
-    return;
-  }
+  if (team <= 1) return serial_phases(phases, range_of, run);
   auto pieces_of = [&](const ChunkRange& r) {
     return std::clamp<std::size_t>(r.size() / std::max<std::size_t>(grain, 1), 1, team);
   };

@@ -320,10 +320,7 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
         break;
     }
   };
-  if (particles.size() < kSharedParticles) {
-    for (std::size_t k = 0; k < plan_.size(); ++k) run(k, range_of(k));
-    return;
-  }
+  if (particles.size() < kSharedParticles) return serial_phases(plan_.size(), range_of, run);
   parallel_phases(std::span(counters_), kGrain, range_of, run);
 }
 

@@ -16,7 +16,9 @@ void MetricsRecorder::start(const ClothState& state) {
   const std::size_t n = state.size();
   acc_.previous_x = state.x;
   acc_.previous_phi.resize(n);
-  for (std::size_t i = 0; i < n; ++i) acc_.previous_phi[i] = sample_solids(solids_, state.x[i]).phi;
+  nearest_.resize(n);
+  nearest_solids(solids_, state.x, nearest_);
+  for (std::size_t i = 0; i < n; ++i) acc_.previous_phi[i] = nearest_[i].sdf.phi;
   acc_.phi_mean.assign(n, 0.0);
   acc_.phi_m2.assign(n, 0.0);
   acc_.always_in_contact.assign(n, 1);

@@ -1,7 +1,7 @@
 #pragma once
 // The sphere's closed forms four lanes at a time (lanes.hpp), private to the core: the contact
-// search's deepest points of faces and edges and its vertex samples, and the stable response's
-// vertex contacts inside the solve. Each lane is the scalar code's result to the bit (tested).
+// search's deepest points of faces and edges, and the stable response's vertex contacts inside the
+// solve (the field at points alone is sphere_field.hpp's). Each lane is the scalar code's result to the bit (tested).
 #include <drape/contact_search.hpp>
 
 #include "sphere_field.hpp"
