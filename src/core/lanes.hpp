@@ -51,21 +51,19 @@ inline F4 load(const float* p) {
   return v;
 }
 inline void store(float* p, F4 v) { std::memcpy(p, &v, sizeof v); }
-/// Of eight consecutive floats lo, hi: the four at even places, and the four at odd places.
-inline F4 even(F4 lo, F4 hi) {
+/// Of eight consecutive floats lo, hi: the four at every other place from `First` (0: the even
+/// places, 1: the odd ones).
+template <int First>
+inline F4 every_other(F4 lo, F4 hi) {
 #if defined(__SSE__)
-  return std::bit_cast<F4>(_mm_shuffle_ps(std::bit_cast<__m128>(lo), std::bit_cast<__m128>(hi), _MM_SHUFFLE(2, 0, 2, 0)));
+  return std::bit_cast<F4>(_mm_shuffle_ps(std::bit_cast<__m128>(lo), std::bit_cast<__m128>(hi),
+                                          _MM_SHUFFLE(First + 2, First, First + 2, First)));
 #else
-  return F4{lo[0], lo[2], hi[0], hi[2]};
+  return F4{lo[First], lo[First + 2], hi[First], hi[First + 2]};
 #endif
 }
-inline F4 odd(F4 lo, F4 hi) {
-#if defined(__SSE__)
-  return std::bit_cast<F4>(_mm_shuffle_ps(std::bit_cast<__m128>(lo), std::bit_cast<__m128>(hi), _MM_SHUFFLE(3, 1, 3, 1)));
-#else
-  return F4{lo[1], lo[3], hi[1], hi[3]};
-#endif
-}
+inline F4 even(F4 lo, F4 hi) { return every_other<0>(lo, hi); }
+inline F4 odd(F4 lo, F4 hi) { return every_other<1>(lo, hi); }
 /// even and odd undone: the eight floats whose even places are e and odd places o, as lo, hi.
 inline void interleave(F4 e, F4 o, F4& lo, F4& hi) {
 #if defined(__SSE__)
