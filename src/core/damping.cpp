@@ -9,32 +9,40 @@ namespace drape {
 namespace {
 
 /// Mass-weighted sums about the origin: mass, first moments of x and v, angular momentum, and the
-/// inertia tensor's six entries. Shifted to the centre of mass once, at the end.
+/// second moments sum m x x^T (six entries), from which the inertia tensor follows. Shifted to the
+/// centre of mass once, at the end.
 struct Moments {
   double mass = 0;
   Eigen::Vector3d mx = Eigen::Vector3d::Zero(), mv = Eigen::Vector3d::Zero(), angular = Eigen::Vector3d::Zero();
-  std::array<double, 6> inertia{};  // xx, yy, zz, xy, xz, yz of sum m (|x|^2 I - x x^T)
+  std::array<double, 6> second{};  // xx, yy, zz, xy, xz, yz of sum m x x^T
 
   void add(const Vec3& xf, const Vec3& vf, double m) {
     const Eigen::Vector3d x = xf.cast<double>(), v = vf.cast<double>();
+    const Eigen::Vector3d weighted = m * x;  // every moment below is linear in it
     mass += m;
-    mx += m * x;
+    mx += weighted;
     mv += m * v;
-    angular += m * x.cross(v);
-    const double r2 = x.squaredNorm();
-    inertia[0] += m * (r2 - x.x() * x.x());
-    inertia[1] += m * (r2 - x.y() * x.y());
-    inertia[2] += m * (r2 - x.z() * x.z());
-    inertia[3] -= m * x.x() * x.y();
-    inertia[4] -= m * x.x() * x.z();
-    inertia[5] -= m * x.y() * x.z();
+    angular += weighted.cross(v);
+    second[0] += weighted.x() * x.x();
+    second[1] += weighted.y() * x.y();
+    second[2] += weighted.z() * x.z();
+    second[3] += weighted.x() * x.y();
+    second[4] += weighted.x() * x.z();
+    second[5] += weighted.y() * x.z();
   }
   void join(const Moments& o) {
     mass += o.mass;
     mx += o.mx;
     mv += o.mv;
     angular += o.angular;
-    for (std::size_t k = 0; k < inertia.size(); ++k) inertia[k] += o.inertia[k];
+    for (std::size_t k = 0; k < second.size(); ++k) second[k] += o.second[k];
+  }
+  /// sum m (|x|^2 I - x x^T), the inertia tensor about the origin.
+  Eigen::Matrix3d inertia() const {
+    const auto& [xx, yy, zz, xy, xz, yz] = second;
+    Eigen::Matrix3d i;
+    i << yy + zz, -xy, -xz, -xy, xx + zz, -yz, -xz, -yz, xx + yy;
+    return i;
   }
 };
 
@@ -42,9 +50,10 @@ struct Moments {
 
 RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::span<const float> inv_mass) {
   // Split the same way for any thread count, so the sums, and every damped velocity, are bit for
-  // bit reproducible.
+  // bit reproducible. Pieces of 1024 vertices: a 64 x 64 sheet's sums in four, which two threads
+  // share (in pieces of 4096 one thread summed it alone: 7% of `stable`'s frame there).
   const Moments m = parallel_deterministic_fold(
-      0, x.size(), 4096, Moments{},
+      0, x.size(), 1024, Moments{},
       [&](const ChunkRange& range, Moments acc) {
         for (std::size_t i = range.begin(); i != range.end(); ++i)
           if (inv_mass[i] > 0.0f) acc.add(x[i], v[i], 1.0 / static_cast<double>(inv_mass[i]));
@@ -58,9 +67,7 @@ RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::
   if (m.mass <= 0.0) return rigid;
   const Eigen::Vector3d c = m.mx / m.mass, u = m.mv / m.mass;
   // Parallel axis theorem: the inertia and the angular momentum about the centre of mass.
-  Eigen::Matrix3d inertia;
-  inertia << m.inertia[0], m.inertia[3], m.inertia[4], m.inertia[3], m.inertia[1], m.inertia[5], m.inertia[4],
-      m.inertia[5], m.inertia[2];
+  Eigen::Matrix3d inertia = m.inertia();
   inertia -= m.mass * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose());
   const Eigen::Vector3d angular = m.angular - m.mass * c.cross(u);
   // Pseudo-inverse: an axis the cloth has no inertia about (a line of vertices) gets no spin.
