@@ -48,6 +48,9 @@ struct HierarchyLevel {
   struct Cell {
     std::array<Index, 4> corners;
     float a, b;
+    /// The squared diagonal bound at the rest sides, rounded as the projection rounds it: no
+    /// diagonal shorter than this is projected, whatever the sides are now.
+    float least_diagonal2;
   };
   std::vector<Cell> cells;
   std::vector<std::size_t> cell_offsets;  ///< colour c is [offsets[c], offsets[c+1])

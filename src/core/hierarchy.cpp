@@ -49,18 +49,45 @@ constexpr std::size_t kGrain = 256;
 /// particles), 1.18 at N = 96 (2,401), and 0.94 at N = 112 (3,249) as solved alone (2026-12-15).
 constexpr std::size_t kSharedParticles = 2800;
 
-/// |p_a - p_b| <= rest, by inverse masses; nothing when the pair is closer.
-inline void project_unilateral(Index a, Index b, float rest, std::span<Vec3> p, std::span<const float> inv_mass) {
-  const float wa = inv_mass[a], wb = inv_mass[b];
-  const float w = wa + wb;
-  if (w == 0.0f) return;
-  const Vec3 d = p[a] - p[b];
-  const float length2 = d.squaredNorm();
-  if (length2 <= rest * rest) return;
-  const float length = std::sqrt(length2);
-  const Vec3 correction = ((length - rest) / (length * w)) * d;
-  p[a] -= wa * correction;
-  p[b] += wb * correction;
+/// |p_a - p_b| <= rest, by inverse masses w_a and w_b, four pairs at once (lanes.hpp); nothing for a
+/// pair that is closer, or that no mass moves. Each lane's operations are those of the scalar
+/// projection, in its order: d = p_a - p_b, length = sqrt(d.d), correction
+/// ((length - rest) / (length (w_a + w_b))) d, p_a -= w_a correction, p_b += w_b correction.
+inline void project_unilateral(lanes::V3& pa, lanes::V3& pb, lanes::F4 wa, lanes::F4 wb, lanes::F4 rest) {
+  using namespace lanes;
+  const F4 sum = wa + wb;
+  const V3 d = pa - pb;
+  const F4 length2 = dot(d, d);
+  const M4 apply = (sum != splat(0.0f)) & ~(length2 <= rest * rest);
+  const F4 length = lanes::sqrt(length2);
+  const V3 correction = ((length - rest) / (length * sum)) * d;
+  pa = select(apply, pa - wa * correction, pa);
+  pb = select(apply, pb + wb * correction, pb);
+}
+
+/// The side constraints first .. last (at most four, of one colour: no two share a particle),
+/// projected at once. A short group repeats its last constraint in the spare lanes, which then
+/// write the same values to the same particles.
+void project_sides(const DistanceConstraint* first, std::size_t count, std::span<Vec3> p,
+                   std::span<const float> inv_mass) {
+  using namespace lanes;
+  Index a[4], b[4];
+  F4 rest;
+  for (std::size_t l = 0; l < 4; ++l) {
+    const DistanceConstraint& c = first[std::min(l, count - 1)];
+    a[l] = c.a;
+    b[l] = c.b;
+    rest[l] = c.rest;
+  }
+  V3 pa = V3::gather(p.data(), a), pb = V3::gather(p.data(), b);
+  const V3 d = pa - pb;
+  if (all(dot(d, d) <= rest * rest)) return;  // the common case: no side stretched
+  project_unilateral(pa, pb, F4{inv_mass[a[0]], inv_mass[a[1]], inv_mass[a[2]], inv_mass[a[3]]},
+                     F4{inv_mass[b[0]], inv_mass[b[1]], inv_mass[b[2]], inv_mass[b[3]]}, rest);
+  for (int l = 0; l < 4; ++l) {
+    p[a[l]] = pa.lane(l);
+    p[b[l]] = pb.lane(l);
+  }
 }
 
 /// Shear of a coarse cell: both diagonals at most the hypotenuse of its sides, taken at their rest
@@ -72,17 +99,28 @@ inline void project_unilateral(Index a, Index b, float rest, std::span<Vec3> p, 
 /// lanes, which then write the same values to the same corners. Each lane's operations are those
 /// of the scalar form, in its order: max(a, (|q1 - q0| + |q2 - q3|) / 2), max(b, (|q3 - q0| +
 /// |q2 - q1|) / 2), diagonal = sqrt(a^2 + b^2), then project_unilateral(q0, q2) and (q1, q3).
+/// The diagonal bound's square for sides a and b, in the projection's operations: the sides it
+/// takes are never shorter than the rest ones and each operation is monotonic, so no diagonal
+/// within this is projected (Cell::least_diagonal2).
+float least_diagonal2(float a, float b) {
+  const float diagonal = std::sqrt(a * a + b * b);
+  return diagonal * diagonal;
+}
+
 void project_cells(const HierarchyLevel::Cell* const (&cells)[4], std::span<Vec3> p, std::span<const float> inv_mass) {
   using namespace lanes;
   Index q[4][4];  // q[corner][lane]
   for (int l = 0; l < 4; ++l)
     for (int k = 0; k < 4; ++k) q[k][l] = cells[l]->corners[static_cast<std::size_t>(k)];
   V3 corner[4];
+  for (int k = 0; k < 4; ++k) corner[k] = V3::gather(p.data(), q[k]);
+  // Most cells are not sheared past their rest diagonal: then nothing moves (the same as below).
+  const F4 least = {cells[0]->least_diagonal2, cells[1]->least_diagonal2, cells[2]->least_diagonal2,
+                    cells[3]->least_diagonal2};
+  const V3 d02 = corner[0] - corner[2], d13 = corner[1] - corner[3];
+  if (all((dot(d02, d02) <= least) & (dot(d13, d13) <= least))) return;
   F4 w[4];
-  for (int k = 0; k < 4; ++k) {
-    corner[k] = V3::gather(p.data(), q[k]);
-    w[k] = F4{inv_mass[q[k][0]], inv_mass[q[k][1]], inv_mass[q[k][2]], inv_mass[q[k][3]]};
-  }
+  for (int k = 0; k < 4; ++k) w[k] = F4{inv_mass[q[k][0]], inv_mass[q[k][1]], inv_mass[q[k][2]], inv_mass[q[k][3]]};
   auto norm = [](const V3& d) { return lanes::sqrt(dot(d, d)); };
   auto at_least = [](F4 rest, F4 now) { return select(rest < now, now, rest); };  // std::max(rest, now)
   const F4 half = splat(0.5f);
@@ -91,19 +129,8 @@ void project_cells(const HierarchyLevel::Cell* const (&cells)[4], std::span<Vec3
   const F4 b = at_least(F4{cells[0]->b, cells[1]->b, cells[2]->b, cells[3]->b},
                         half * (norm(corner[3] - corner[0]) + norm(corner[2] - corner[1])));
   const F4 diagonal = lanes::sqrt(a * a + b * b);
-  // project_unilateral(i, j, diagonal) where it applies.
-  auto unilateral = [&](int i, int j) {
-    const F4 sum = w[i] + w[j];
-    const V3 d = corner[i] - corner[j];
-    const F4 length2 = dot(d, d);
-    const M4 apply = (sum != splat(0.0f)) & ~(length2 <= diagonal * diagonal);
-    const F4 length = lanes::sqrt(length2);
-    const V3 correction = ((length - diagonal) / (length * sum)) * d;
-    corner[i] = select(apply, corner[i] - w[i] * correction, corner[i]);
-    corner[j] = select(apply, corner[j] + w[j] * correction, corner[j]);
-  };
-  unilateral(0, 2);
-  unilateral(1, 3);
+  project_unilateral(corner[0], corner[2], w[0], w[2], diagonal);
+  project_unilateral(corner[1], corner[3], w[1], w[3], diagonal);
   for (int k = 0; k < 4; ++k)
     for (int l = 0; l < 4; ++l) p[q[k][l]] = corner[k].lane(l);
 }
@@ -168,7 +195,8 @@ Hierarchy build_hierarchy(const ClothTopology& topology, int max_levels, int min
           const float main = run(r, c, 1, 1, w), anti = run(r, c + w, 1, -1, w);
           if (std::abs(main - diagonal) > 1e-4f * diagonal || std::abs(anti - diagonal) > 1e-4f * diagonal) grid = false;
         }
-        cells[2 * (i % 2) + j % 2].push_back({{id(r, c), id(r, c + w), id(r + d, c + w), id(r + d, c)}, a, b});
+        cells[2 * (i % 2) + j % 2].push_back(
+            {{id(r, c), id(r, c + w), id(r + d, c + w), id(r + d, c)}, a, b, least_diagonal2(a, b)});
       }
     }
     if (!grid) return {};
@@ -296,10 +324,8 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
         for (std::size_t j = range.begin(); j != range.end(); ++j) w_[L.vertices[j]] = inv_mass_[ph.level][j];
         break;
       case Phase::Kind::Sides:
-        for (std::size_t j = range.begin(); j != range.end(); ++j) {
-          const DistanceConstraint& c = L.sides.constraints[j];
-          project_unilateral(c.a, c.b, c.rest, p, w);
-        }
+        for (std::size_t j = range.begin(); j < range.end(); j += 4)
+          project_sides(&L.sides.constraints[j], std::min<std::size_t>(4, range.end() - j), p, w);
         break;
       case Phase::Kind::Cells:
         for (std::size_t j = range.begin(); j < range.end(); j += 4) {
