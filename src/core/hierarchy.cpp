@@ -65,7 +65,7 @@ inline void project_unilateral(lanes::V3& pa, lanes::V3& pb, lanes::F4 wa, lanes
   pb = select(apply, pb + wb * correction, pb);
 }
 
-/// The side constraints first .. last (at most four, of one colour: no two share a particle),
+/// The `count` (1 to 4) side constraints from `first`, of one colour (no two share a particle),
 /// projected at once. A short group repeats its last constraint in the spare lanes, which then
 /// write the same values to the same particles.
 void project_sides(const DistanceConstraint* first, std::size_t count, std::span<Vec3> p,
@@ -90,6 +90,14 @@ void project_sides(const DistanceConstraint* first, std::size_t count, std::span
   }
 }
 
+/// The diagonal bound's square for sides a and b, in the projection's operations: the sides it
+/// takes are never shorter than the rest ones and each operation is monotonic, so no diagonal
+/// within this is projected (Cell::least_diagonal2).
+float least_diagonal2(float a, float b) {
+  const float diagonal = std::sqrt(a * a + b * b);
+  return diagonal * diagonal;
+}
+
 /// Shear of a coarse cell: both diagonals at most the hypotenuse of its sides, taken at their rest
 /// lengths or, where a pair of opposite sides is longer now, at their current mean length. Stretch
 /// is the side constraints' work: a diagonal bounded by the rest sides alone would also shorten the
@@ -99,14 +107,6 @@ void project_sides(const DistanceConstraint* first, std::size_t count, std::span
 /// lanes, which then write the same values to the same corners. Each lane's operations are those
 /// of the scalar form, in its order: max(a, (|q1 - q0| + |q2 - q3|) / 2), max(b, (|q3 - q0| +
 /// |q2 - q1|) / 2), diagonal = sqrt(a^2 + b^2), then project_unilateral(q0, q2) and (q1, q3).
-/// The diagonal bound's square for sides a and b, in the projection's operations: the sides it
-/// takes are never shorter than the rest ones and each operation is monotonic, so no diagonal
-/// within this is projected (Cell::least_diagonal2).
-float least_diagonal2(float a, float b) {
-  const float diagonal = std::sqrt(a * a + b * b);
-  return diagonal * diagonal;
-}
-
 void project_cells(const HierarchyLevel::Cell* const (&cells)[4], std::span<Vec3> p, std::span<const float> inv_mass) {
   using namespace lanes;
   Index q[4][4];  // q[corner][lane]
