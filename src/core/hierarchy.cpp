@@ -81,7 +81,8 @@ void project_sides(const DistanceConstraint* first, std::size_t count, std::span
   }
   V3 pa = V3::gather(p.data(), a), pb = V3::gather(p.data(), b);
   const V3 d = pa - pb;
-  if (all(dot(d, d) <= rest * rest)) return;  // the common case: no side stretched
+  // No side of the group stretched: on the sphere's landed sheet 44% of the groups (70-75% of the sides).
+  if (all(dot(d, d) <= rest * rest)) return;
   project_unilateral(pa, pb, F4{inv_mass[a[0]], inv_mass[a[1]], inv_mass[a[2]], inv_mass[a[3]]},
                      F4{inv_mass[b[0]], inv_mass[b[1]], inv_mass[b[2]], inv_mass[b[3]]}, rest);
   for (int l = 0; l < 4; ++l) {
@@ -114,7 +115,8 @@ void project_cells(const HierarchyLevel::Cell* const (&cells)[4], std::span<Vec3
     for (int k = 0; k < 4; ++k) q[k][l] = cells[l]->corners[static_cast<std::size_t>(k)];
   V3 corner[4];
   for (int k = 0; k < 4; ++k) corner[k] = V3::gather(p.data(), q[k]);
-  // Most cells are not sheared past their rest diagonal: then nothing moves (the same as below).
+  // No cell of the group sheared past its rest diagonal: nothing moves (the same as below). On the
+  // sphere's landed sheet 12-18% of the groups (40-55% of the cells).
   const F4 least = {cells[0]->least_diagonal2, cells[1]->least_diagonal2, cells[2]->least_diagonal2,
                     cells[3]->least_diagonal2};
   const V3 d02 = corner[0] - corner[2], d13 = corner[1] - corner[3];
