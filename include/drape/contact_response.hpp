@@ -52,8 +52,21 @@ struct CorrectionSum {
     ++count;
   }
   /// The average: dp over the count, the pushes' direction, friction and surface velocity weighted
-  /// by push. All zero (contributions 0) when nothing was added.
-  VertexCorrection average() const;
+  /// by push. All zero (contributions 0) when nothing was added. Inline: called, its result came
+  /// back through the stack in 4-byte stores that the caller's 8-byte copy stalled on.
+  VertexCorrection average() const {
+    VertexCorrection vc;
+    vc.contributions = count;
+    if (count == 0) return vc;
+    // Reciprocals, then products: three divisions where there were nine.
+    vc.dp = dp * (1.0f / static_cast<float>(count));
+    const float nn = dp.norm();
+    vc.normal = nn > 0.0f ? Vec3(dp * (1.0f / nn)) : Vec3::UnitY();
+    const float per_weight = 1.0f / weight;
+    vc.friction = friction * per_weight;
+    vc.surface_velocity = surface_velocity * per_weight;
+    return vc;
+  }
 };
 
 /// Gathers, per vertex, the corrections of all active contacts that touch it. Deterministic and

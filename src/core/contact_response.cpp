@@ -43,20 +43,6 @@ void add_contact(CorrectionSum& sum, const Contact& c, const std::array<Index, K
 
 }  // namespace
 
-VertexCorrection CorrectionSum::average() const {
-  VertexCorrection vc;
-  vc.contributions = count;
-  if (count == 0) return vc;
-  // Reciprocals, then products: three divisions where there were nine.
-  vc.dp = dp * (1.0f / static_cast<float>(count));
-  const float nn = dp.norm();
-  vc.normal = nn > 0.0f ? Vec3(dp * (1.0f / nn)) : Vec3::UnitY();
-  const float per_weight = 1.0f / weight;
-  vc.friction = friction * per_weight;
-  vc.surface_velocity = surface_velocity * per_weight;
-  return vc;
-}
-
 void gather_corrections(const ClothTopology& topology, std::span<const float> inv_mass, const ContactSet& contacts,
                         const std::vector<Solid>& solids, std::span<VertexCorrection> out) {
   const std::size_t ns = contacts.solid_count;
