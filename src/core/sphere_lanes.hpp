@@ -18,8 +18,9 @@ struct SphereLanes : SphereField {
     SurfacePoint lane(int k) const { return {point.lane(k), bary.lane(k), {field.phi[k], field.grad.lane(k)}, 0}; }
   };
 
-  /// project_on_triangle's seven cases, each computed, the first that holds kept.
-  Deepest deepest(const lanes::V3& a, const lanes::V3& b, const lanes::V3& c) const {
+  /// project_on_triangle's seven cases, each computed, the first that holds kept. Forced inline:
+  /// GCC called it, and its ten registers of results went through the stack (the search 2.5% slower).
+  [[gnu::always_inline]] Deepest deepest(const lanes::V3& a, const lanes::V3& b, const lanes::V3& c) const {
     using namespace lanes;
     const F4 zero = splat(0.0f), one = splat(1.0f);
     const V3 ab = b - a, ac = c - a, ap = centre - a, bp = centre - b, cp = centre - c;
