@@ -152,9 +152,12 @@ Vec3 shortest_in_hull(std::span<const Vec3> g) {
 /// Projected gradient descent x <- P(x - step grad phi(x)) with a backtracking line search; phi never increases.
 /// Starts from the deepest of the corners and the centroid, so it is never worse than a vertex test.
 /// corner_sample(k) is the field at corner k (the search has it from its vertex pass).
+/// Flattened: everything it calls within this file inlined. GCC left Eigen's small vector
+/// expressions (the line search's steps, the projections' sums) as calls, each result through the
+/// stack: the bunny's search at N = 32 took 1.25 times as long.
 template <class S, class E, class CornerSample>
-[[gnu::noinline]] SurfacePoint descend(const S& shape, const E& element, const ContactSettings& settings,
-                                       CornerSample&& corner_sample) {
+[[gnu::noinline, gnu::flatten]] SurfacePoint descend(const S& shape, const E& element,
+                                                     const ContactSettings& settings, CornerSample&& corner_sample) {
   SurfacePoint best{element.centroid(), Vec3::Constant(1.0f / E::corners), shape.sample(element.centroid()), 0};
   if constexpr (E::corners == 2) best.bary.z() = 0.0f;
   for (int k = 0; k < E::corners; ++k) {
