@@ -8,6 +8,7 @@
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -180,6 +181,33 @@ void expect_drapes(const std::string& mesh) {
 }
 
 }  // namespace
+
+// A cloth too small to share its substep still shares its search where the last one descended on
+// many elements (Stepper::kSharedDescents): the same bits on one thread and two, and the shared
+// search does happen (the sheet landed on the bunny descends on over a thousand elements).
+TEST(MeshScene, SmallClothsSharedSearchSameForAnyThreadCount) {
+  const io::Scene s = scene("mesh", {"solids.0.file=" + (kMeshes / "stanford-bunny.obj").string(),
+                                     "solids.0.holes=fill", "cloth.resolution=32"});
+  static_assert(32 * 32 < Stepper::kParallelVertices);
+  const ClothTopology topo = build_topology(s.cloth);
+  auto drop = [&](int threads, std::size_t& most_descended) {
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    ClothState state = make_state(s.cloth, s.mass, s.pins);
+    release(state, Vec3::Zero(), s.step);
+    Stepper stepper(topo, s.solids, s.step);
+    most_descended = 0;
+    for (int frame = 0; frame < 40; ++frame) {
+      stepper.frame(state);
+      most_descended = std::max(most_descended, stepper.last_substep().search.descended);
+    }
+    return state.x;
+  };
+  std::size_t descended_one = 0, descended_two = 0;
+  const std::vector<Vec3> one = drop(1, descended_one), two = drop(2, descended_two);
+  EXPECT_GE(descended_two, Stepper::kSharedDescents) << "the search must have been shared";
+  EXPECT_EQ(descended_one, descended_two);
+  for (std::size_t i = 0; i < one.size(); ++i) ASSERT_EQ(one[i], two[i]) << "vertex " << i;
+}
 
 TEST(MeshScene, SheetDrapesOverTheBunny) { expect_drapes("stanford-bunny.obj"); }
 TEST(MeshScene, SheetDrapesOverSpot) { expect_drapes("spot.obj"); }

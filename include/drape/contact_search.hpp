@@ -110,6 +110,7 @@ struct SearchStats {
   std::size_t culled = 0;      ///< rejected without a search (SlotState::Culled)
   std::size_t searched = 0;    ///< deepest point computed
   std::size_t in_contact = 0;  ///< with phi(p) < thickness
+  std::size_t descended = 0;   ///< of the searched, faces and edges searched by the projected descent
   std::size_t descent_iterations = 0;  ///< summed over searched elements
 };
 

@@ -147,11 +147,16 @@ void parallel_phases(std::span<PhaseCounters> counters, std::size_t grain, Range
   }, tbb::simple_partitioner());
 }
 
-/// Runs work with the calling thread as its only worker: the loops inside run as under a
-/// one-thread limit and wake no other thread. Setting the arena up takes about 2 ms, on the first
-/// run or ahead of it with prepare(): keep one per long-lived object (a Stepper), not per call.
-class CallingThreadOnly {
+/// Runs work in an arena of its own: with the calling thread as its only worker (the loops inside
+/// run as under a one-thread limit and wake no other thread), or, with EveryThread, on all the
+/// threads the global limit allows, also when called from inside a one-thread arena. Setting the
+/// arena up takes about 2 ms, on the first run or ahead of it with prepare(): keep one per
+/// long-lived object (a Stepper), not per call.
+class Arena {
  public:
+  enum Workers { CallingThreadOnly, EveryThread };
+  explicit Arena(Workers workers)
+      : arena_(workers == CallingThreadOnly ? 1 : tbb::task_arena::automatic, 1) {}
   void prepare() { arena_.initialize(); }
   template <class F>
   void run(F&& f) {
@@ -159,7 +164,7 @@ class CallingThreadOnly {
   }
 
  private:
-  tbb::task_arena arena_{1, 1};
+  tbb::task_arena arena_;
 };
 
 }  // namespace drape

@@ -94,10 +94,16 @@ class Stepper {
   /// alone, whatever the thread limit: the results are the same on any number of threads, and
   /// there waking and joining the other threads at each of the substep's loops costs more than
   /// they take over. drape bench, sphere, 2 cores, ms per frame alone / on both: N = 32 0.46 / 0.78,
-  /// N = 48 (2304 vertices) 1.22 / 1.36, N = 64 (4096) 2.28 / 2.09, N = 128 10.1 / 7.1.
+  /// N = 48 (2304 vertices) 1.22 / 1.36, N = 64 (4096) 2.28 / 2.09, N = 128 10.1 / 7.1. Except its
+  /// contact search, once the last one descended on kSharedDescents elements or more (a mesh's
+  /// level set): a microsecond or so each, most of such a frame, shared by all the threads allowed.
   void substep(ClothState& state);
   void frame(ClothState& state);  ///< `substeps` substeps
   static constexpr std::size_t kParallelVertices = 3072;
+  /// The bunny's landed sheet at N = 32 descends on about 1,700 elements per search (its frame on
+  /// two threads 0.53-0.55 times as long shared); the table's box on about 200, where sharing
+  /// each search cost more than it saved.
+  static constexpr std::size_t kSharedDescents = 1024;
 
   /// What the next substep takes from the last one, besides `state` (for checkpoints).
   StepperCarry carry() const { return {time_, vertex_margin_}; }
@@ -155,7 +161,8 @@ class Stepper {
   float vertex_margin_ = 0.0f;  ///< of the last search
   void search_contacts(const ClothState& state);  ///< step 4's search, with vertex_margin_
   void advance(ClothState& state);  ///< the substep, on whatever threads the caller allows
-  CallingThreadOnly alone_;         ///< where a small cloth's substeps run
+  Arena alone_{Arena::CallingThreadOnly};  ///< where a small cloth's substeps run
+  Arena shared_{Arena::EveryThread};       ///< where a small cloth's search by descent runs
   bool runs_alone() const { return topology_.vertex_count < kParallelVertices; }
   SubstepStats stats_;
 };

@@ -307,13 +307,14 @@ ElementResult search_element(const S& shape, const E& element, bool culled, cons
 }
 
 struct AtomicStats {
-  std::atomic<std::size_t> culled{0}, searched{0}, in_contact{0}, iterations{0};
+  std::atomic<std::size_t> culled{0}, searched{0}, in_contact{0}, iterations{0}, descended{0};
 };
 
-/// Runs per_element(e) -> ElementResult over [0, count) in parallel chunks, counting once per chunk.
+/// Runs per_element(e) -> ElementResult over [0, count) in parallel chunks of at least `grain`,
+/// counting once per chunk.
 template <class F>
-void parallel_elements(std::size_t count, F&& per_element, AtomicStats& totals) {
-  parallel_chunks(0, count, 512, [&](const ChunkRange& range) {
+void parallel_elements(std::size_t count, std::size_t grain, F&& per_element, AtomicStats& totals) {
+  parallel_chunks(0, count, grain, [&](const ChunkRange& range) {
     std::size_t culled = 0, in_contact = 0, iterations = 0;
     for (std::size_t e = range.begin(); e != range.end(); ++e) {
       const ElementResult r = per_element(e);
@@ -441,7 +442,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
       sample_vertices(shape, x, phi, grad);
       SlotState* vertex_state = out.vertices.state.data() + s * nv;
       Contact* vertices = out.vertices.contacts.data() + s * nv;
-      parallel_elements(nv, [&](std::size_t i) -> ElementResult {
+      parallel_elements(nv, 512, [&](std::size_t i) -> ElementResult {
         const float depth = settings.thickness - phi[i];
         const bool found = depth > -settings.vertex_margin;
         vertex_state[i] = found ? SlotState::Found : SlotState::Searched;
@@ -490,20 +491,25 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
           return;
         }
       }
-      parallel_elements(nf, [&](std::size_t f) {
+      // Elements searched by descent take a microsecond or so each, unevenly (those near the
+      // solid): shorter chunks, so that the threads finish together on a small cloth too.
+      const bool by_descent = !(settings.closed_form && has_closed_form<S>);
+      const std::size_t grain = by_descent ? 64 : 512, searched_before = totals.searched;
+      parallel_elements(nf, grain, [&](std::size_t f) {
         const Triangle& t = topology.triangles[f];
         const ElementResult r = search_element(shape, face_of(t), face_beyond(f), settings, corner_of(t), faces[f]);
         face_state[f] = r.state;
         if (r.state == SlotState::Found) touch_face(t);
         return r;
       }, totals);
-      parallel_elements(ne, [&](std::size_t e) {
+      parallel_elements(ne, grain, [&](std::size_t e) {
         const Edge& ed = topology.edges[e];
         const ElementResult r = search_element(shape, edge_of(ed), edge_beyond(e), settings, corner_of(ed), edges[e]);
         edge_state[e] = r.state;
         if (r.state == SlotState::Found) touch_edge(ed);
         return r;
       }, totals);
+      if (by_descent) totals.descended += totals.searched - searched_before;
     });
   }
   stats.elements = (nf + ne + nv) * ns;
@@ -511,6 +517,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
   stats.searched = totals.searched;
   stats.in_contact = totals.in_contact;
   stats.descent_iterations = totals.iterations;
+  stats.descended = totals.descended;
 }
 
 }  // namespace drape

@@ -43,7 +43,10 @@ Stepper::Stepper(const ClothTopology& topology, std::vector<Solid> solids, StepS
     place_at(solid, solid.shape.transform, 0.0);
   }
   drags_.resize(solids_.size());
-  if (runs_alone()) alone_.prepare();  // here, not in the first substep's time
+  if (runs_alone()) {  // here, not in the first substep's time
+    alone_.prepare();
+    shared_.prepare();
+  }
 }
 
 void Stepper::drag_solid(std::size_t solid, const Vec3& offset) {
@@ -183,7 +186,16 @@ void Stepper::advance(ClothState& s) {
 void Stepper::search_contacts(const ClothState& s) {
   ContactSettings search = settings_.contact;
   search.vertex_margin = vertex_margin_;
-  find_contacts(topology_, s.x, solids_, search, contacts_, stats_.search);
+  auto find = [&] { find_contacts(topology_, s.x, solids_, search, contacts_, stats_.search); };
+  // A small cloth's substep runs on this thread alone (substep()), but where the last search
+  // descended on many elements (a microsecond or so each), the next is shared by every thread
+  // allowed: the bunny's at N = 32 is most of its frame. Under that, waking the other thread
+  // costs more than it takes over (the table's box, a few hundred elements near its edges).
+  if (runs_alone() && stats_.search.descended >= kSharedDescents &&
+      tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) > 1)
+    shared_.run(find);
+  else
+    find();
 }
 
 void Stepper::resume(const ClothState& state, const StepperCarry& carry) {
