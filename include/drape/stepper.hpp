@@ -163,6 +163,7 @@ class Stepper {
   void advance(ClothState& state);  ///< the substep, on whatever threads the caller allows
   Arena alone_{Arena::CallingThreadOnly};  ///< where a small cloth's substeps run
   Arena shared_{Arena::EveryThread};       ///< where a small cloth's search by descent runs
+  std::size_t caller_threads_ = 1;         ///< the threads the caller of substep() allows
   bool runs_alone() const { return topology_.vertex_count < kParallelVertices; }
   SubstepStats stats_;
 };

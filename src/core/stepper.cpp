@@ -100,8 +100,12 @@ void Stepper::update_hierarchy() {
 }
 
 void Stepper::substep(ClothState& s) {
-  if (runs_alone()) alone_.run([&] { advance(s); });
-  else advance(s);
+  if (runs_alone()) {
+    caller_threads_ = threads_allowed();  // the caller's, before the one-thread arena hides them
+    alone_.run([&] { advance(s); });
+  } else {
+    advance(s);
+  }
 }
 
 void Stepper::advance(ClothState& s) {
@@ -191,8 +195,7 @@ void Stepper::search_contacts(const ClothState& s) {
   // descended on many elements (a microsecond or so each), the next is shared by every thread
   // allowed: the bunny's at N = 32 is most of its frame. Under that, waking the other thread
   // costs more than it takes over (the table's box, a few hundred elements near its edges).
-  if (runs_alone() && stats_.search.descended >= kSharedDescents &&
-      tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) > 1)
+  if (runs_alone() && stats_.search.descended >= kSharedDescents && caller_threads_ > 1)
     shared_.run(find);
   else
     find();
