@@ -9,6 +9,21 @@
 #include <atomic>
 #include <type_traits>
 
+// Flattening (every call inlined, recursively) is for optimised builds: under the sanitizers'
+// instrumentation it took GCC over 20 minutes and 5 GB for this file.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define DRAPE_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define DRAPE_SANITIZED 1
+#endif
+#endif
+#if defined(__OPTIMIZE__) && !defined(DRAPE_SANITIZED)
+#define DRAPE_FLATTEN gnu::flatten
+#else
+#define DRAPE_FLATTEN
+#endif
+
 namespace drape {
 namespace {
 
@@ -156,7 +171,7 @@ Vec3 shortest_in_hull(std::span<const Vec3> g) {
 /// expressions (the line search's steps, the projections' sums) as calls, each result through the
 /// stack: the bunny's search at N = 32 took 1.25 times as long.
 template <class S, class E, class CornerSample>
-[[gnu::noinline, gnu::flatten]] SurfacePoint descend(const S& shape, const E& element,
+[[gnu::noinline, DRAPE_FLATTEN]] SurfacePoint descend(const S& shape, const E& element,
                                                      const ContactSettings& settings, CornerSample&& corner_sample) {
   SurfacePoint best{element.centroid(), Vec3::Constant(1.0f / E::corners), shape.sample(element.centroid()), 0};
   if constexpr (E::corners == 2) best.bary.z() = 0.0f;
