@@ -204,7 +204,7 @@ TEST(MeshScene, SmallClothsSharedSearchSameForAnyThreadCount) {
   };
   std::size_t descended_one = 0, descended_two = 0;
   const std::vector<Vec3> one = drop(1, descended_one), two = drop(2, descended_two);
-  EXPECT_GE(descended_two, Stepper::kSharedDescents) << "the search must have been shared";
+  EXPECT_GE(descended_two, Stepper::kSharedDescents) << "the search must have descended enough to be shared";
   EXPECT_EQ(descended_one, descended_two);
   for (std::size_t i = 0; i < one.size(); ++i) ASSERT_EQ(one[i], two[i]) << "vertex " << i;
 }

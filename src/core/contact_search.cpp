@@ -479,11 +479,13 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
         const Triangle& t = topology.triangles[f];
         return face_of(t).beyond(settings.thickness, phi[t[0]], phi[t[1]], phi[t[2]]);
       };
+      // Where deepest() takes a closed form, and where it descends.
+      const bool by_descent = !(settings.closed_form && has_closed_form<S>);
       // An edge is part of each of its triangles, so it lies no deeper than the shallowest: where
       // the deepest points are exact (a closed form), an edge whose triangle is not in contact is
       // not either, and is culled without a search. A descent finds a local minimum only, so
       // there the edge is searched as its bounding spheres decide.
-      const bool faces_bound_edges = nf > 0 && settings.closed_form && has_closed_form<S>;
+      const bool faces_bound_edges = nf > 0 && !by_descent;
       auto edge_beyond = [&](std::size_t e) {
         const Edge& ed = topology.edges[e];
         if (faces_bound_edges) {
@@ -508,7 +510,6 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
       }
       // Elements searched by descent take a microsecond or so each, unevenly (those near the
       // solid): shorter chunks, so that the threads finish together on a small cloth too.
-      const bool by_descent = !(settings.closed_form && has_closed_form<S>);
       const std::size_t grain = by_descent ? 64 : 512, searched_before = totals.searched;
       parallel_elements(nf, grain, [&](std::size_t f) {
         const Triangle& t = topology.triangles[f];
