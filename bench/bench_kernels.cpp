@@ -192,7 +192,7 @@ void BM_FindContacts(benchmark::State& state) {
       level_set ? std::vector<Solid>{{"ball", Shape{sphere_level_set(), {}}, 0.5f}} : s.solids;
   ContactSet set;
   SearchStats stats;
-  for (auto _ : state) find_contacts(s.topology, s.state.x, solids, s.settings.contact, set, stats);
+  for (auto _ : state) find_contacts(s.topology, s.state.x, s.state.inv_mass, solids, s.settings.contact, set, stats);
   state.counters["culled"] = static_cast<double>(stats.culled);
   state.counters["searched"] = static_cast<double>(stats.searched);
   state.counters["in_contact"] = static_cast<double>(stats.in_contact);
@@ -205,9 +205,9 @@ void BM_GatherCorrections(benchmark::State& state) {
   const LandedSheet s(static_cast<int>(state.range(0)));
   ContactSet set;
   SearchStats stats;
-  find_contacts(s.topology, s.state.x, s.solids, s.settings.contact, set, stats);
+  find_contacts(s.topology, s.state.x, s.state.inv_mass, s.solids, s.settings.contact, set, stats);
   std::vector<VertexCorrection> corrections(s.state.size());
-  for (auto _ : state) gather_corrections(s.topology, s.state.inv_mass, set, s.solids, corrections);
+  for (auto _ : state) gather_corrections(s.topology, set, s.solids, corrections);
   std::size_t contributions = 0;
   for (const VertexCorrection& c : corrections) contributions += static_cast<std::size_t>(c.contributions);
   state.counters["contributions"] = static_cast<double>(contributions);

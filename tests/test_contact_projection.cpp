@@ -28,7 +28,8 @@ struct OneVertex {
     ContactSettings settings;
     settings.faces = settings.edges = false;
     SearchStats stats;
-    find_contacts(topology, mesh.positions, solids, settings, contacts, stats);
+    find_contacts(topology, mesh.positions, std::vector<float>(mesh.positions.size(), 1.0f), solids, settings,
+                  contacts, stats);
   }
   std::vector<Vec3> p;  ///< the positions after the last move's projection
   /// Moves corner 0 to `to` and projects, the solids having moved for `elapsed` seconds.

@@ -143,6 +143,28 @@ TEST(DeepestPoint, SegmentOnSphere) {
   EXPECT_NEAR(q.sdf.phi, -0.05f, 1e-4f);
 }
 
+// Eq. (2)-(4): the pushes move the contact point along the normal by exactly the depth (C of the
+// linear constraint sum_k w_k push_k = depth), each corner in proportion to its weight over its
+// mass, and a pinned corner not at all.
+TEST(ContactProjection, PushesCloseTheGapInProportionToWeightOverMass) {
+  const Vec3 w(0.2f, 0.3f, 0.5f);
+  const float depth = 0.004f;
+  const Vec3 push = corner_pushes(depth, w, std::array<float, 3>{1.0f, 2.0f, 0.5f});
+  EXPECT_NEAR(w.dot(push), depth, 1e-9f) << "the constraint is satisfied after the projection";
+  EXPECT_NEAR(push[1] / push[0], (0.3f * 2.0f) / (0.2f * 1.0f), 1e-5f) << "push_k ~ w_k / m_k";
+  EXPECT_NEAR(push[2] / push[0], (0.5f * 0.5f) / (0.2f * 1.0f), 1e-5f);
+  const Vec3 pinned = corner_pushes(depth, w, std::array<float, 3>{1.0f, 0.0f, 1.0f});
+  EXPECT_EQ(pinned[1], kNoPush) << "a pinned corner takes no push";
+  EXPECT_NEAR(w[0] * pinned[0] + w[2] * pinned[2], depth, 1e-9f) << "the free corners close the gap alone";
+  const Vec3 edge = corner_pushes(depth, Vec3(0.25f, 0.75f, 0.0f), std::array<float, 2>{1.0f, 1.0f});
+  EXPECT_EQ(edge[2], kNoPush) << "a segment has two corners";
+  EXPECT_NEAR(0.25f * edge[0] + 0.75f * edge[1], depth, 1e-9f);
+  const Vec3 held = corner_pushes(depth, w, std::array<float, 3>{0.0f, 0.0f, 0.0f});
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(held[k], kNoPush) << "nothing moves an element pinned all over";
+  const Vec3 vertex = corner_pushes(depth, Vec3::UnitX(), std::array<float, 1>{0.7f});
+  EXPECT_NEAR(vertex[0], depth, 1e-9f) << "a vertex moves by its depth";
+}
+
 // A face contact on a sphere that no vertex sees: the triangle straddles the top of the sphere with
 // every corner outside it. Vertex-only detection misses it; the face search finds it.
 TEST(FindContacts, FaceContactWithAllCornersOutside) {
@@ -154,7 +176,7 @@ TEST(FindContacts, FaceContactWithAllCornersOutside) {
   for (const Vec3& x : mesh.positions) ASSERT_GT(solids[0].shape.phi(x), 0.0f);
   ContactSet set;
   SearchStats stats;
-  find_contacts(topo, mesh.positions, solids, ContactSettings{}, set, stats);
+  find_contacts(topo, mesh.positions, std::vector<float>(3, 1.0f), solids, ContactSettings{}, set, stats);
   ASSERT_EQ(set.faces.size(), 1u);
   ASSERT_NE(set.faces.active(0), nullptr);
   EXPECT_NEAR(set.faces.active(0)->depth, 0.002f + 0.01f, 1e-5f);
@@ -178,7 +200,8 @@ struct SearchedSheet {
     spec.center = Vec3(0.0f, y, 0.0f);
     mesh = make_grid(spec);
     topo = build_topology(mesh);
-    find_contacts(topo, mesh.positions, solids, settings, set, stats);
+    find_contacts(topo, mesh.positions, std::vector<float>(mesh.positions.size(), 1.0f), solids, settings, set,
+                  stats);
   }
 };
 
@@ -228,7 +251,7 @@ TEST(FindContacts, EdgesOfFacesOutOfContactAreCulled) {
 // vertices four at a time (src/core/lanes.hpp): each must be the scalar code's result to the bit,
 // in every case of the projection (the centre nearest a corner, an edge or the interior,
 // degenerate elements, a corner at the centre), whatever the sphere's placement, and the
-// thickness must cull exactly as before.
+// thickness must cull exactly as before; the contacts' pushes too, over unequal and pinned corners.
 TEST(FindContacts, SphereFourAtATimeGivesTheScalarBits) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
@@ -255,14 +278,24 @@ TEST(FindContacts, SphereFourAtATimeGivesTheScalarBits) {
       mesh.triangles.push_back({3 * t, 3 * t + 1, 3 * t + 2});
     }
     const ClothTopology topo = build_topology(mesh);
+    // Unequal masses, some corners pinned and some triangles all pinned: the pushes' every case.
+    std::vector<float> inv_mass(mesh.positions.size());
+    for (std::size_t i = 0; i < inv_mass.size(); ++i)
+      inv_mass[i] = i % 7 == 0 || i / 3 % 53 == 0 ? 0.0f : 1.25f + u(rng);
+    auto masses = [&](const auto& corners) {
+      std::array<float, std::tuple_size_v<std::decay_t<decltype(corners)>>> m;
+      for (std::size_t k = 0; k < m.size(); ++k) m[k] = inv_mass[corners[k]];
+      return m;
+    };
     for (const float thickness : {0.002f, 10.0f}) {  // 10 m: nothing culled, every element found
       ContactSettings settings;
       settings.thickness = thickness;
       ContactSet set;
       SearchStats stats;
-      find_contacts(topo, mesh.positions, solids, settings, set, stats);
+      find_contacts(topo, mesh.positions, inv_mass, solids, settings, set, stats);
       std::set<std::array<bool, 3>> cases;  // which barycentric weights were non-zero
-      auto expect_same = [&](const ContactSlots& slots, std::size_t e, const SurfacePoint& p, const char* kind) {
+      auto expect_same = [&](const ContactSlots& slots, std::size_t e, const SurfacePoint& p, const auto& corners,
+                             const char* kind) {
         const float depth = thickness - p.sdf.phi;
         ASSERT_TRUE(std::isfinite(depth)) << kind << ' ' << e;
         if (slots.state[e] == SlotState::Culled) {
@@ -273,8 +306,9 @@ TEST(FindContacts, SphereFourAtATimeGivesTheScalarBits) {
         if (!slots.found(e)) return;
         const Contact& c = slots.contacts[e];
         EXPECT_EQ(c.depth, depth) << kind << ' ' << e;
+        const Vec3 push = corner_pushes(depth, p.bary, masses(corners));
         for (int k = 0; k < 3; ++k) {
-          EXPECT_EQ(c.weights[k], p.bary[k]) << kind << ' ' << e << " weight " << k;
+          EXPECT_EQ(c.push[k], push[k]) << kind << ' ' << e << " push " << k;
           EXPECT_EQ(c.normal[k], p.sdf.grad[k]) << kind << ' ' << e << " normal " << k;
           EXPECT_EQ(c.point[k], p.point[k]) << kind << ' ' << e << " point " << k;
         }
@@ -285,20 +319,24 @@ TEST(FindContacts, SphereFourAtATimeGivesTheScalarBits) {
         expect_same(set.faces, f,
                     deepest_point_on_triangle(solids[0].shape, mesh.positions[t[0]], mesh.positions[t[1]],
                                               mesh.positions[t[2]], settings),
-                    "face");
+                    t, "face");
       }
       for (std::size_t e = 0; e < topo.edges.size(); ++e) {
         const Edge& ed = topo.edges[e];
         expect_same(set.edges, e,
                     deepest_point_on_segment(solids[0].shape, mesh.positions[ed[0]], mesh.positions[ed[1]], settings),
-                    "edge");
+                    ed, "edge");
       }
       for (std::size_t i = 0; i < mesh.positions.size(); ++i) {  // the vertices' samples, also four at a time
         const SdfSample sdf = solids[0].shape.sample(mesh.positions[i]);
         EXPECT_EQ(set.vertex_phi[i], sdf.phi) << "vertex " << i;
         ASSERT_EQ(set.vertices.found(i), thickness - sdf.phi > 0.0f) << "vertex " << i;
         if (!set.vertices.found(i)) continue;
-        for (int k = 0; k < 3; ++k) EXPECT_EQ(set.vertices.contacts[i].normal[k], sdf.grad[k]) << "vertex " << i;
+        const Vec3 push = corner_pushes(thickness - sdf.phi, Vec3::UnitX(), std::array<float, 1>{inv_mass[i]});
+        for (int k = 0; k < 3; ++k) {
+          EXPECT_EQ(set.vertices.contacts[i].normal[k], sdf.grad[k]) << "vertex " << i;
+          EXPECT_EQ(set.vertices.contacts[i].push[k], push[k]) << "vertex " << i << " push " << k;
+        }
       }
       if (thickness > 1.0f) {
         EXPECT_EQ(stats.culled, 0u);

@@ -102,9 +102,9 @@ TEST(Response, OneCorrectionPerVertex) {
   std::vector<Solid> solids = s.solids;
   ContactSet contacts;
   SearchStats stats;
-  find_contacts(topo, state.x, solids, s.step.contact, contacts, stats);
+  find_contacts(topo, state.x, state.inv_mass, solids, s.step.contact, contacts, stats);
   std::vector<VertexCorrection> corrections(state.size());
-  gather_corrections(topo, state.inv_mass, contacts, solids, corrections);
+  gather_corrections(topo, contacts, solids, corrections);
   const float expected = 0.001f + s.step.contact.thickness;
   std::size_t shared = 0;
   for (std::size_t i = 0; i < state.size(); ++i) {

@@ -132,9 +132,9 @@ std::vector<ResponseOverhead> measure_overhead(const io::Scene& scene, const std
     // and solid placements give the same contacts).
     ContactSet contacts;
     SearchStats ignored;
-    find_contacts(topology, state.x, stepper.solids(), scene.step.contact, contacts, ignored);
+    find_contacts(topology, state.x, state.inv_mass, stepper.solids(), scene.step.contact, contacts, ignored);
     std::vector<VertexCorrection> corrections(topology.vertex_count);
-    gather_corrections(topology, state.inv_mass, contacts, stepper.solids(), corrections);
+    gather_corrections(topology, contacts, stepper.solids(), corrections);
     const auto corrected = static_cast<std::size_t>(std::count_if(
         corrections.begin(), corrections.end(), [](const VertexCorrection& c) { return c.contributions > 0; }));
     const float h = scene.step.substep_dt();
@@ -150,7 +150,7 @@ std::vector<ResponseOverhead> measure_overhead(const io::Scene& scene, const std
       o.apply =
           time_interleaved(state.v, [&](ResponseMethod m, std::span<Vec3> v) { apply_response(m, h, corrections, v); });
       o.step = time_interleaved(state.v, [&](ResponseMethod m, std::span<Vec3> v) {
-        gather_corrections(topology, state.inv_mass, contacts, stepper.solids(), scratch);
+        gather_corrections(topology, contacts, stepper.solids(), scratch);
         apply_response(m, h, scratch, v);
       });
     }

@@ -1,6 +1,7 @@
 #pragma once
 // Contact response (paper Sec. 3-4): the PBD projection of C = phi(p) - thickness (eq. 2-4),
-// distributed to the element's vertices by barycentric weights and inverse masses, turned into a
+// distributed to the element's vertices by barycentric weights and inverse masses (corner_pushes in
+// contact_search.hpp, which the search computes per contact), gathered per vertex, turned into a
 // velocity correction v_c = dp / dt_s, and applied by one of the responses:
 //   Baseline : v = v + v_c                      (the previous method; trembles at rest)
 //   Proposed : v = v_t + v_c                    (normal velocity removed whenever in contact)
@@ -71,8 +72,8 @@ struct CorrectionSum {
 
 /// Gathers, per vertex, the corrections of all active contacts that touch it. Deterministic and
 /// parallel over vertices (each vertex reads its incident elements; nothing is scattered).
-void gather_corrections(const ClothTopology& topology, std::span<const float> inv_mass, const ContactSet& contacts,
-                        const std::vector<Solid>& solids, std::span<VertexCorrection> out);
+void gather_corrections(const ClothTopology& topology, const ContactSet& contacts, const std::vector<Solid>& solids,
+                        std::span<VertexCorrection> out);
 
 /// Applies the velocity response to every corrected vertex; returns how many were corrected.
 std::size_t apply_response(ResponseMethod method, float dt_s, std::span<const VertexCorrection> corrections,

@@ -12,9 +12,12 @@
 // too (it is part of that face, so no deeper than the face's deepest point).
 // The descent never increases phi: a step that would is shortened (backtracking) until it does not,
 // since with alpha = 1 m the plain step overshoots on solids smaller than about a metre.
+// Each contact found carries its PBD projection split over the element's corners (corner_pushes,
+// eq. 2-4), computed here where the element's corners are at hand: the response gathers them.
 #include <drape/cloth.hpp>
 #include <drape/sdf.hpp>
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -58,9 +61,31 @@ SurfacePoint deepest_point_on_segment(const Shape& shape, const Vec3& a, const V
 SurfacePoint descend_on_triangle(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
                                  const ContactSettings& settings);
 
-/// One contact of an element (face, edge or vertex) with one solid.
+/// A corner's push where it takes none (a pinned corner, or no corner of the element free to move).
+inline constexpr float kNoPush = -1.0f;
+
+/// The PBD projection (paper eq. 2-4) of a contact `depth` deep at the point with barycentric
+/// weights w over an element's K corners of inverse masses inv_mass: for C(x_1..x_K) =
+/// phi(sum_j w_j x_j) - thickness, grad_{x_j} C = w_j n, so corner k moves along n by
+///   push_k = -C w_k m_k^-1 / sum_j w_j^2 m_j^-1,
+/// or takes none (kNoPush). Corners past K take none.
+template <std::size_t K>
+Vec3 corner_pushes(float depth, const Vec3& w, const std::array<float, K>& inv_mass) {
+  float denom = 0.0f;
+  for (int j = 0; j < static_cast<int>(K); ++j) denom += w[j] * w[j] * inv_mass[static_cast<std::size_t>(j)];
+  Vec3 push = Vec3::Constant(kNoPush);
+  for (int k = 0; k < static_cast<int>(K); ++k) {
+    const float own = w[k] * inv_mass[static_cast<std::size_t>(k)];
+    if (!(denom <= 0.0f || own <= 0.0f)) push[k] = depth * own / denom;
+  }
+  return push;
+}
+
+/// One contact of an element (face, edge or vertex) with one solid, and its projection split over
+/// the element's corners. The search computes the projection where it finds the contact, once per
+/// contact (a division per corner), not once per corner in the response's gather.
 struct Contact {
-  Vec3 weights = Vec3::Zero();  ///< barycentric weights of the contact point over the element's corners
+  Vec3 push = Vec3::Constant(kNoPush);  ///< corner_pushes of the element's corners, as found by the search
   Vec3 normal = Vec3::UnitY();  ///< grad phi at the contact point
   float depth = 0.0f;           ///< -C = thickness - phi(p); the constraint is violated when > 0
   bool active() const { return depth > 0.0f; }
@@ -114,9 +139,11 @@ struct SearchStats {
   std::size_t descent_iterations = 0;  ///< summed over searched elements
 };
 
-/// Searches every enabled element of the cloth at positions x against every solid, in parallel.
-/// out is resized once and reused: no allocation after the first call.
-void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const std::vector<Solid>& solids,
-                   const ContactSettings& settings, ContactSet& out, SearchStats& stats);
+/// Searches every enabled element of the cloth at positions x (of inverse masses inv_mass, for the
+/// contacts' pushes) against every solid, in parallel. out is resized once and reused: no
+/// allocation after the first call.
+void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::span<const float> inv_mass,
+                   const std::vector<Solid>& solids, const ContactSettings& settings, ContactSet& out,
+                   SearchStats& stats);
 
 }  // namespace drape

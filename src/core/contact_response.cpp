@@ -28,23 +28,18 @@ std::optional<ResponseMethod> parse_response_method(std::string_view name) {
 
 namespace {
 
-/// Eq. (2)-(4) for C(x_1..x_k) = phi(sum_j w_j x_j) - thickness, grad_{x_j} C = w_j n:
-/// dx_corner = -C w_corner m_corner^-1 n / sum_j w_j^2 m_j^-1, added to the corner's sum.
-template <std::size_t K>
-void add_contact(CorrectionSum& sum, const Contact& c, const std::array<Index, K>& corners, std::size_t corner,
-                 std::span<const float> inv_mass, const Solid& solid, bool moving) {
-  float denom = 0.0f;
-  for (std::size_t j = 0; j < K; ++j) denom += c.weights[static_cast<Eigen::Index>(j)] *
-                                               c.weights[static_cast<Eigen::Index>(j)] * inv_mass[corners[j]];
-  const float own = c.weights[static_cast<Eigen::Index>(corner)] * inv_mass[corners[corner]];
-  if (denom <= 0.0f || own <= 0.0f) return;
-  sum.add(c.depth * own / denom, c.normal, solid, c.point, moving);
+/// The push of a contact's `corner` (eq. 2-4, computed by the search: corner_pushes), added to
+/// that corner's sum.
+void add_contact(CorrectionSum& sum, const Contact& c, int corner, const Solid& solid, bool moving) {
+  const float push = c.push[corner];
+  if (push == kNoPush) return;
+  sum.add(push, c.normal, solid, c.point, moving);
 }
 
 }  // namespace
 
-void gather_corrections(const ClothTopology& topology, std::span<const float> inv_mass, const ContactSet& contacts,
-                        const std::vector<Solid>& solids, std::span<VertexCorrection> out) {
+void gather_corrections(const ClothTopology& topology, const ContactSet& contacts, const std::vector<Solid>& solids,
+                        std::span<VertexCorrection> out) {
   const std::size_t ns = contacts.solid_count;
   if (ns == 0) {
     std::fill(out.begin(), out.end(), VertexCorrection{});
@@ -67,19 +62,19 @@ void gather_corrections(const ClothTopology& topology, std::span<const float> in
           for (std::size_t k = topology.vertex_faces.offsets[i]; k < topology.vertex_faces.offsets[i + 1]; ++k) {
             const Incidence inc = topology.vertex_faces.entries[k];
             if (const Contact* c = contacts.faces.active(s * nf + inc.element))
-              add_contact(acc, *c, topology.triangles[inc.element], inc.corner, inv_mass, solid, moving);
+              add_contact(acc, *c, static_cast<int>(inc.corner), solid, moving);
           }
         }
         if (ne > 0) {
           for (std::size_t k = topology.vertex_edges.offsets[i]; k < topology.vertex_edges.offsets[i + 1]; ++k) {
             const Incidence inc = topology.vertex_edges.entries[k];
             if (const Contact* c = contacts.edges.active(s * ne + inc.element))
-              add_contact(acc, *c, topology.edges[inc.element], inc.corner, inv_mass, solid, moving);
+              add_contact(acc, *c, static_cast<int>(inc.corner), solid, moving);
           }
         }
         if (nv > 0) {
           if (const Contact* c = contacts.vertices.active(s * nv + i))
-            add_contact(acc, *c, std::array<Index, 1>{static_cast<Index>(i)}, 0, inv_mass, solid, moving);
+            add_contact(acc, *c, 0, solid, moving);
         }
       }
       vc = acc.average();

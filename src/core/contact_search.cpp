@@ -303,22 +303,31 @@ struct ElementResult {
   int iterations = 0;
 };
 
-/// An element whose deepest point is p: in contact where phi(p) < thickness, its contact then
-/// written to `out`.
-ElementResult settle(const SurfacePoint& p, float thickness, Contact& out) {
+/// An element of corners' inverse masses inv_mass whose deepest point is p: in contact where
+/// phi(p) < thickness, its contact then written to `out`.
+template <std::size_t K>
+ElementResult settle(const SurfacePoint& p, float thickness, const std::array<float, K>& inv_mass, Contact& out) {
   const float depth = thickness - p.sdf.phi;
   if (depth <= 0.0f) return {SlotState::Searched, false, p.iterations};
-  out = {p.bary, p.sdf.grad, depth, p.point};
+  out = {corner_pushes(depth, p.bary, inv_mass), p.sdf.grad, depth, p.point};
   return {SlotState::Found, true, p.iterations};
 }
 
 /// Searches one element (unless `culled`: its bounding spheres are beyond the contact band); when
 /// it is found, its contact is written to `out`.
-template <class S, class E, class CornerSample>
+template <class S, class E, class CornerSample, std::size_t K>
 ElementResult search_element(const S& shape, const E& element, bool culled, const ContactSettings& settings,
-                             CornerSample&& corner_sample, Contact& out) {
+                             CornerSample&& corner_sample, const std::array<float, K>& inv_mass, Contact& out) {
   if (culled) return {SlotState::Culled};
-  return settle(deepest(shape, element, settings, corner_sample), settings.thickness, out);
+  return settle(deepest(shape, element, settings, corner_sample), settings.thickness, inv_mass, out);
+}
+
+/// The inverse masses of an element's corners.
+template <std::size_t K>
+std::array<float, K> corner_masses(std::span<const float> inv_mass, const std::array<Index, K>& corners) {
+  std::array<float, K> m;
+  for (std::size_t k = 0; k < K; ++k) m[k] = inv_mass[corners[k]];
+  return m;
 }
 
 struct AtomicStats {
@@ -355,13 +364,29 @@ void sample_vertices(const S& shape, std::span<const Vec3> x, std::span<float> p
   });
 }
 
+/// corner_pushes of four elements at once, lane by lane its operations in its order.
+template <std::size_t K>
+lanes::V3 corner_pushes(lanes::F4 depth, const lanes::V3& w, const std::array<lanes::F4, K>& inv_mass) {
+  using namespace lanes;
+  const F4 weights[3] = {w.x, w.y, w.z}, zero = splat(0.0f);
+  F4 denom = zero;
+  for (std::size_t j = 0; j < K; ++j) denom += weights[j] * weights[j] * inv_mass[j];
+  F4 push[3] = {splat(kNoPush), splat(kNoPush), splat(kNoPush)};
+  for (std::size_t k = 0; k < K; ++k) {
+    const F4 own = weights[k] * inv_mass[k];
+    push[k] = select(~((denom <= zero) | (own <= zero)), depth * own / denom, push[k]);
+  }
+  return {push[0], push[1], push[2]};
+}
+
 /// The sphere's closed form over faces or edges (K corners): each element culled as
-/// search_element culls it, then the deepest points of those left four at a time (SphereLanes).
-/// beyond(e) is the culling test of element e, touch(element) marks a found element's corners.
+/// search_element culls it, then the deepest points of those left four at a time (SphereLanes),
+/// and their pushes. beyond(e) is the culling test of element e, touch(element) marks a found
+/// element's corners.
 template <std::size_t K, class Beyond, class Touch>
 void search_on_sphere(const SphereLanes& sphere, std::span<const std::array<Index, K>> elements,
-                      std::span<const Vec3> x, float thickness, Beyond&& beyond, Touch&& touch, SlotState* state,
-                      Contact* contacts, AtomicStats& totals) {
+                      std::span<const Vec3> x, std::span<const float> inv_mass, float thickness, Beyond&& beyond,
+                      Touch&& touch, SlotState* state, Contact* contacts, AtomicStats& totals) {
   parallel_chunks(0, elements.size(), 512, [&](const ChunkRange& range) {
     std::size_t culled = 0, in_contact = 0;
     std::array<Index, 256> left;  // the elements culling leaves, a block of the chunk at a time
@@ -379,19 +404,26 @@ void search_on_sphere(const SphereLanes& sphere, std::span<const std::array<Inde
         Index element[4];  // a short last group repeats its last element in the spare lanes
         for (std::size_t j = 0; j < 4; ++j) element[j] = left[std::min(first + j, n - 1)];
         std::array<lanes::V3, K> corners;
+        std::array<lanes::F4, K> masses;
         for (std::size_t k = 0; k < K; ++k) {
           const Index corner[4] = {elements[element[0]][k], elements[element[1]][k], elements[element[2]][k],
                                    elements[element[3]][k]};
           corners[k] = lanes::V3::gather(x.data(), corner);
+          masses[k] = lanes::F4{inv_mass[corner[0]], inv_mass[corner[1]], inv_mass[corner[2]], inv_mass[corner[3]]};
         }
         SphereLanes::Deepest deepest;
         if constexpr (K == 3) deepest = sphere.deepest(corners[0], corners[1], corners[2]);
         else deepest = sphere.deepest(corners[0], corners[1]);
+        const lanes::F4 depth = lanes::splat(thickness) - deepest.field.phi;  // settle's, lane by lane
+        const lanes::V3 push = corner_pushes(depth, deepest.bary, masses);
         for (std::size_t j = 0; j < std::min<std::size_t>(4, n - first); ++j) {
-          const ElementResult r = settle(deepest.lane(static_cast<int>(j)), thickness, contacts[element[j]]);
-          state[element[j]] = r.state;
-          if (r.state == SlotState::Found) touch(elements[element[j]]);
-          in_contact += r.in_contact;
+          const int lane = static_cast<int>(j);
+          const bool found = depth[lane] > 0.0f;
+          state[element[j]] = found ? SlotState::Found : SlotState::Searched;
+          if (!found) continue;
+          contacts[element[j]] = {push.lane(lane), deepest.field.grad.lane(lane), depth[lane], deepest.point.lane(lane)};
+          touch(elements[element[j]]);
+          ++in_contact;
         }
       }
     }
@@ -427,8 +459,9 @@ SurfacePoint descend_on_triangle(const Shape& shape, const Vec3& a, const Vec3& 
   });
 }
 
-void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const std::vector<Solid>& solids,
-                   const ContactSettings& settings, ContactSet& out, SearchStats& stats) {
+void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::span<const float> inv_mass,
+                   const std::vector<Solid>& solids, const ContactSettings& settings, ContactSet& out,
+                   SearchStats& stats) {
   const std::size_t nf = settings.faces ? topology.triangles.size() : 0;
   const std::size_t ne = settings.edges ? topology.edges.size() : 0;
   const std::size_t nv = settings.vertices ? topology.vertex_count : 0;
@@ -461,7 +494,8 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
         const float depth = settings.thickness - phi[i];
         const bool found = depth > -settings.vertex_margin;
         vertex_state[i] = found ? SlotState::Found : SlotState::Searched;
-        if (found) vertices[i] = {Vec3::UnitX(), grad[i], depth, x[i]};
+        if (found)
+          vertices[i] = {corner_pushes(depth, Vec3::UnitX(), std::array<float, 1>{inv_mass[i]}), grad[i], depth, x[i]};
         if (depth > 0.0f) touch(i);
         return {vertex_state[i], depth > 0.0f};
       }, totals);
@@ -501,10 +535,10 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
       if constexpr (std::is_same_v<S, TypedShape<Sphere>>) {
         if (settings.closed_form) {
           const SphereLanes sphere{shape};
-          search_on_sphere(sphere, std::span(topology.triangles).first(nf), x, settings.thickness, face_beyond,
-                           touch_face, face_state, faces, totals);
-          search_on_sphere(sphere, std::span(topology.edges).first(ne), x, settings.thickness, edge_beyond,
-                           touch_edge, edge_state, edges, totals);
+          search_on_sphere(sphere, std::span(topology.triangles).first(nf), x, inv_mass, settings.thickness,
+                           face_beyond, touch_face, face_state, faces, totals);
+          search_on_sphere(sphere, std::span(topology.edges).first(ne), x, inv_mass, settings.thickness,
+                           edge_beyond, touch_edge, edge_state, edges, totals);
           return;
         }
       }
@@ -513,14 +547,16 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, const
       const std::size_t grain = by_descent ? 64 : 512, searched_before = totals.searched;
       parallel_elements(nf, grain, [&](std::size_t f) {
         const Triangle& t = topology.triangles[f];
-        const ElementResult r = search_element(shape, face_of(t), face_beyond(f), settings, corner_of(t), faces[f]);
+        const ElementResult r = search_element(shape, face_of(t), face_beyond(f), settings, corner_of(t),
+                                               corner_masses(inv_mass, t), faces[f]);
         face_state[f] = r.state;
         if (r.state == SlotState::Found) touch_face(t);
         return r;
       }, totals);
       parallel_elements(ne, grain, [&](std::size_t e) {
         const Edge& ed = topology.edges[e];
-        const ElementResult r = search_element(shape, edge_of(ed), edge_beyond(e), settings, corner_of(ed), edges[e]);
+        const ElementResult r = search_element(shape, edge_of(ed), edge_beyond(e), settings, corner_of(ed),
+                                               corner_masses(inv_mass, ed), edges[e]);
         edge_state[e] = r.state;
         if (r.state == SlotState::Found) touch_edge(ed);
         return r;

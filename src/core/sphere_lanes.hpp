@@ -15,7 +15,6 @@ struct SphereLanes : SphereField {
   struct Deepest {
     lanes::V3 point, bary;
     Field field;
-    SurfacePoint lane(int k) const { return {point.lane(k), bary.lane(k), {field.phi[k], field.grad.lane(k)}, 0}; }
   };
 
   /// project_on_triangle's seven cases, each computed, the first that holds kept. Forced inline:

@@ -182,7 +182,7 @@ void Stepper::advance(ClothState& s) {
   stats_.search_s = seconds_since(t0);
 
   t0 = Clock::now();
-  gather_corrections(topology_, s.inv_mass, contacts_, solids_, corrections_);
+  gather_corrections(topology_, contacts_, solids_, corrections_);
   stats_.corrected_vertices = apply_response(settings_.method, h, corrections_, s.v);
   stats_.response_s = seconds_since(t0);
 }
@@ -190,7 +190,7 @@ void Stepper::advance(ClothState& s) {
 void Stepper::search_contacts(const ClothState& s) {
   ContactSettings search = settings_.contact;
   search.vertex_margin = vertex_margin_;
-  auto find = [&] { find_contacts(topology_, s.x, solids_, search, contacts_, stats_.search); };
+  auto find = [&] { find_contacts(topology_, s.x, s.inv_mass, solids_, search, contacts_, stats_.search); };
   // A small cloth's substep runs on this thread alone (substep()), but where the last search
   // descended on many elements (a microsecond or so each), the next is shared by every thread
   // allowed: the bunny's at N = 32 is most of its frame. Under that, waking the other thread
