@@ -155,7 +155,8 @@ BENCHMARK(BM_HierarchySolve)->Arg(32)->Arg(64)->Arg(128)->Unit(benchmark::kMicro
 // The damping's reduction (damping.hpp): the cloth's rigid motion, once per substep.
 void BM_RigidMotion(benchmark::State& state) {
   SheetOnSphere s(static_cast<int>(state.range(0)));
-  for (auto _ : state) benchmark::DoNotOptimize(rigid_motion(s.state.x, s.state.v, s.state.inv_mass));
+  VertexMasses masses;  // as the stepper keeps them: worked out once
+  for (auto _ : state) benchmark::DoNotOptimize(rigid_motion(s.state.x, s.state.v, masses.of(s.state.inv_mass)));
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.state.size()));
 }
 BENCHMARK(BM_RigidMotion)->Arg(128)->Unit(benchmark::kMicrosecond);

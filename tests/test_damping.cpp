@@ -56,10 +56,11 @@ RigidMotion spin() {
 
 TEST(Damping, KeepsTheRigidMotionExactly) {
   Sheet s(24);
+  VertexMasses masses;
   RigidMotion given = spin();
-  given.centre = rigid_motion(s.x, s.v, s.inv_mass).centre;  // about the centre of mass
+  given.centre = rigid_motion(s.x, s.v, masses.of(s.inv_mass)).centre;  // about the centre of mass
   s.move_rigidly(given);
-  const RigidMotion found = rigid_motion(s.x, s.v, s.inv_mass);
+  const RigidMotion found = rigid_motion(s.x, s.v, masses.of(s.inv_mass));
   EXPECT_TRUE(found.linear.isApprox(given.linear, 1e-5f)) << found.linear.transpose();
   EXPECT_TRUE(found.angular.isApprox(given.angular, 1e-5f)) << found.angular.transpose();
   for (std::size_t i = 0; i < s.x.size(); ++i) {
@@ -70,10 +71,11 @@ TEST(Damping, KeepsTheRigidMotionExactly) {
 
 TEST(Damping, ConservesMomentumAndDecaysTheDeformation) {
   Sheet s(24);
+  VertexMasses masses;
   s.move_rigidly(spin());
   for (std::size_t i = 0; i < s.x.size(); ++i)  // a ripple on top of the spin
     s.v[i] += Vec3(0.0f, 0.4f * std::sin(9.0f * s.x[i].x()), 0.2f * std::cos(7.0f * s.x[i].z()));
-  const RigidMotion rigid = rigid_motion(s.x, s.v, s.inv_mass);
+  const RigidMotion rigid = rigid_motion(s.x, s.v, masses.of(s.inv_mass));
   const Vec3 p0 = s.momentum(), l0 = s.angular_momentum();
   const std::vector<Vec3> before = s.v;
   const float kept = kept_fraction(10.0f, 0.01f);
@@ -89,31 +91,33 @@ TEST(Damping, ConservesMomentumAndDecaysTheDeformation) {
 
 TEST(Damping, SameBitsForAnyThreadCount) {
   Sheet s(150);  // 22,500 vertices: several blocks of the reduction
+  VertexMasses masses;
   s.move_rigidly(spin());
   for (std::size_t i = 0; i < s.x.size(); ++i) s.v[i].y() += 0.01f * float(i % 17);
   RigidMotion one, two;
-  tbb::task_arena(1).execute([&] { one = rigid_motion(s.x, s.v, s.inv_mass); });
-  tbb::task_arena(2).execute([&] { two = rigid_motion(s.x, s.v, s.inv_mass); });
+  tbb::task_arena(1).execute([&] { one = rigid_motion(s.x, s.v, masses.of(s.inv_mass)); });
+  tbb::task_arena(2).execute([&] { two = rigid_motion(s.x, s.v, masses.of(s.inv_mass)); });
   EXPECT_EQ(one.centre, two.centre);
   EXPECT_EQ(one.linear, two.linear);
   EXPECT_EQ(one.angular, two.angular);
 }
 
 TEST(Damping, PinnedVerticesAndDegenerateCloths) {
+  VertexMasses masses;  // one for all the calls below: it must follow the inverse masses' changes
   // A line of vertices cannot turn about itself: no spin about the line, and nothing undefined.
   std::vector<Vec3> x{Vec3(0, 1, 0), Vec3(1, 1, 0), Vec3(2, 1, 0)}, v{Vec3(0, 0, 1), Vec3(0, 0, 0), Vec3(0, 0, -1)};
   std::vector<float> inv_mass{1.0f, 1.0f, 1.0f};
-  const RigidMotion line = rigid_motion(x, v, inv_mass);
+  const RigidMotion line = rigid_motion(x, v, masses.of(inv_mass));
   ASSERT_TRUE(line.angular.allFinite());
   EXPECT_NEAR(line.angular.x(), 0.0f, 1e-7f);
   EXPECT_NEAR(line.angular.y(), 1.0f, 1e-6f) << "the line turns about y";
   // Pinned vertices are not part of the motion; with every vertex pinned there is none.
   inv_mass = {0.0f, 1.0f, 0.0f};
-  const RigidMotion one = rigid_motion(x, v, inv_mass);
+  const RigidMotion one = rigid_motion(x, v, masses.of(inv_mass));
   EXPECT_TRUE(one.centre.isApprox(x[1]));
   EXPECT_EQ(one.angular, Vec3::Zero());
   inv_mass.assign(3, 0.0f);
-  const RigidMotion none = rigid_motion(x, v, inv_mass);
+  const RigidMotion none = rigid_motion(x, v, masses.of(inv_mass));
   EXPECT_EQ(none.linear, Vec3::Zero());
   EXPECT_EQ(none.angular, Vec3::Zero());
 }
@@ -128,7 +132,7 @@ TEST(Damping, ThrownSpinningSheetIsNotSlowed) {
   ASSERT_GT(settings.damping_in_use(), 0.0f);
   ClothState damped_state = make_state(mesh, MassSpec{}, {}), free_state = damped_state;
   RigidMotion throw_;
-  throw_.centre = rigid_motion(damped_state.x, damped_state.v, damped_state.inv_mass).centre;
+  throw_.centre = rigid_motion(damped_state.x, damped_state.v, VertexMasses().of(damped_state.inv_mass)).centre;
   throw_.linear = Vec3(0.5f, 3.0f, 0.0f);
   throw_.angular = Vec3(0.0f, 2.0f, 0.0f);  // about the sheet's normal: the constraints keep it rigid
   for (ClothState* s : {&damped_state, &free_state})
@@ -156,5 +160,28 @@ TEST(Damping, AutoIsOnForStableOnlyAndRecorded) {
   for (const char* method : {"proposed", "stable"}) {
     const io::RunResult r = io::run_scene(io::load_scene(sphere, {std::string("method=") + method, "duration=0.02"}), {});
     EXPECT_EQ(r.summary["damping"], std::string(method) == "stable" ? 10.0 : 0.0) << method;
+  }
+}
+
+// The stepper keeps the damping's masses between substeps: pinning vertices mid-run (as a viewer's
+// grab does) must reach the next rigid motion. A stepper that ran before the pin and one made after
+// it (no solids, so nothing else of the earlier run carries over) step the same bits.
+TEST(Damping, PinningMidRunReachesTheRigidMotion) {
+  ClothMesh mesh = make_grid(GridSpec{});
+  const ClothTopology topology = build_topology(mesh);
+  StepSettings settings;
+  settings.method = ResponseMethod::Stable;
+  ClothState state = make_state(mesh, MassSpec{}, {});
+  for (std::size_t i = 0; i < state.size(); ++i) state.v[i] = Vec3(0.2f * state.x[i].z(), 1.0f, -0.3f * state.x[i].x());
+  Stepper ran(topology, {}, settings);
+  for (int f = 0; f < 5; ++f) ran.frame(state);
+  for (const std::size_t i : {std::size_t{0}, state.size() / 3, state.size() - 1}) state.inv_mass[i] = 0.0f;
+  ClothState fresh_state = state;
+  Stepper fresh(topology, {}, settings);
+  ran.frame(state);
+  fresh.frame(fresh_state);
+  for (std::size_t i = 0; i < state.size(); ++i) {
+    ASSERT_EQ(state.x[i], fresh_state.x[i]) << "vertex " << i;
+    ASSERT_EQ(state.v[i], fresh_state.v[i]) << "vertex " << i;
   }
 }

@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <span>
+#include <vector>
 
 namespace drape {
 
@@ -23,11 +24,23 @@ struct RigidMotion {
   Vec3 velocity_at(const Vec3& x) const { return linear + angular.cross(x - centre); }
 };
 
-/// The rigid motion of the free vertices (inverse mass > 0): mass-weighted sums in double, reduced
-/// in a fixed order, so the result is the same for any thread count. Where the vertices cannot
-/// turn about an axis (all on one line) there is no angular velocity about it. All zero when no
-/// vertex is free.
-RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::span<const float> inv_mass);
+/// The masses rigid_motion weighs the vertices by, 1 / inv_mass in double (0 where pinned), kept
+/// between calls: worked out again only when the inverse masses changed since the last call (a
+/// viewer's grab pins a vertex live). The division per vertex was half of the reduction's time.
+class VertexMasses {
+ public:
+  std::span<const double> of(std::span<const float> inv_mass);
+
+ private:
+  std::vector<float> inv_mass_;  ///< the inverse masses mass_ was worked out from
+  std::vector<double> mass_;
+};
+
+/// The rigid motion of the free vertices (mass > 0, VertexMasses): mass-weighted sums in double,
+/// reduced in a fixed order, so the result is the same for any thread count. Where the vertices
+/// cannot turn about an axis (all on one line) there is no angular velocity about it. All zero
+/// when no vertex is free.
+RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::span<const double> mass);
 
 /// The fraction of the deformation's velocity that a substep keeps: exp(-rate dt_s), so the
 /// deformation decays as exp(-rate t) whatever the substeps (rate in 1/s; 0 keeps it all).

@@ -154,6 +154,7 @@ class Stepper {
   SoaPositions soa_;               ///< where they project
   ContactSet contacts_;
   std::vector<VertexCorrection> corrections_;
+  VertexMasses damping_masses_;  ///< the damping's weights, kept while the inverse masses stay
   HierarchySolver hierarchy_;  ///< rebuilt only when the levels or iterations in use change (a viewer's)
   int hierarchy_levels_ = 0, hierarchy_iterations_ = 0;
   void update_hierarchy();

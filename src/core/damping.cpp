@@ -3,6 +3,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <array>
 
 namespace drape {
@@ -48,7 +49,17 @@ struct Moments {
 
 }  // namespace
 
-RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::span<const float> inv_mass) {
+std::span<const double> VertexMasses::of(std::span<const float> inv_mass) {
+  if (!std::equal(inv_mass.begin(), inv_mass.end(), inv_mass_.begin(), inv_mass_.end())) {
+    inv_mass_.assign(inv_mass.begin(), inv_mass.end());
+    mass_.resize(inv_mass.size());
+    for (std::size_t i = 0; i < inv_mass.size(); ++i)
+      mass_[i] = inv_mass[i] > 0.0f ? 1.0 / static_cast<double>(inv_mass[i]) : 0.0;
+  }
+  return mass_;
+}
+
+RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::span<const double> mass) {
   // Split the same way for any thread count, so the sums, and every damped velocity, are bit for
   // bit reproducible. Pieces of 1024 vertices: a 64 x 64 sheet's sums in four, which two threads
   // share (in pieces of 4096 one thread summed it alone: 7% of `stable`'s frame there).
@@ -56,7 +67,7 @@ RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::
       0, x.size(), 1024, Moments{},
       [&](const ChunkRange& range, Moments acc) {
         for (std::size_t i = range.begin(); i != range.end(); ++i)
-          if (inv_mass[i] > 0.0f) acc.add(x[i], v[i], 1.0 / static_cast<double>(inv_mass[i]));
+          if (mass[i] > 0.0) acc.add(x[i], v[i], mass[i]);
         return acc;
       },
       [](Moments a, const Moments& b) {

@@ -120,7 +120,7 @@ void Stepper::advance(ClothState& s) {
   // 1. Predict: v += g dt_s; p = x + v dt_s. Pinned vertices (inverse mass 0) stay where they are.
   // With damping the deformation's part of v decays first (uniform gravity commutes with it).
   const float rate = settings_.damping_in_use();
-  const RigidMotion rigid = rate > 0.0f ? rigid_motion(s.x, s.v, s.inv_mass) : RigidMotion{};
+  const RigidMotion rigid = rate > 0.0f ? rigid_motion(s.x, s.v, damping_masses_.of(s.inv_mass)) : RigidMotion{};
   const float kept = kept_fraction(rate, h);
   parallel_chunks(0, s.size(), kVertexGrain, [&](const ChunkRange& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
