@@ -83,7 +83,7 @@ Vec3 corner_pushes(float depth, const Vec3& w, const std::array<float, K>& inv_m
 
 /// One contact of an element (face, edge or vertex) with one solid, and its projection split over
 /// the element's corners. The search computes the projection where it finds the contact, once per
-/// contact (a division per corner), not once per corner in the response's gather.
+/// contact; the response's gather, which meets each contact once per corner, only adds it.
 struct Contact {
   Vec3 push = Vec3::Constant(kNoPush);  ///< corner_pushes of the element's corners, as found by the search
   Vec3 normal = Vec3::UnitY();  ///< grad phi at the contact point

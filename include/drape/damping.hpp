@@ -26,7 +26,7 @@ struct RigidMotion {
 
 /// The masses rigid_motion weighs the vertices by, 1 / inv_mass in double (0 where pinned), kept
 /// between calls: worked out again only when the inverse masses changed since the last call (a
-/// viewer's grab pins a vertex live). The division per vertex was half of the reduction's time.
+/// viewer's grab pins a vertex live), where each call divided once per vertex.
 class VertexMasses {
  public:
   std::span<const double> of(std::span<const float> inv_mass);
