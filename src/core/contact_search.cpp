@@ -303,14 +303,21 @@ struct ElementResult {
   int iterations = 0;
 };
 
-/// An element of corners' inverse masses inv_mass whose deepest point is p: in contact where
-/// phi(p) < thickness, its contact then written to `out`.
+/// An element whose deepest point lies `depth` = thickness - phi there into the contact band: in
+/// contact where depth > 0, its contact (contact_at(depth)) then written to `out`.
+template <class ContactAt>
+ElementResult settle(float depth, int iterations, ContactAt&& contact_at, Contact& out) {
+  if (depth <= 0.0f) return {SlotState::Searched, false, iterations};
+  out = contact_at(depth);
+  return {SlotState::Found, true, iterations};
+}
+
+/// settle for the deepest point p of an element whose corners have inverse masses inv_mass.
 template <std::size_t K>
 ElementResult settle(const SurfacePoint& p, float thickness, const std::array<float, K>& inv_mass, Contact& out) {
-  const float depth = thickness - p.sdf.phi;
-  if (depth <= 0.0f) return {SlotState::Searched, false, p.iterations};
-  out = {corner_pushes(depth, p.bary, inv_mass), p.sdf.grad, depth, p.point};
-  return {SlotState::Found, true, p.iterations};
+  return settle(thickness - p.sdf.phi, p.iterations, [&](float depth) {
+    return Contact{corner_pushes(depth, p.bary, inv_mass), p.sdf.grad, depth, p.point};
+  }, out);
 }
 
 /// Searches one element (unless `culled`: its bounding spheres are beyond the contact band); when
@@ -418,12 +425,12 @@ void search_on_sphere(const SphereLanes& sphere, std::span<const std::array<Inde
         const lanes::V3 push = corner_pushes(depth, deepest.bary, masses);
         for (std::size_t j = 0; j < std::min<std::size_t>(4, n - first); ++j) {
           const int lane = static_cast<int>(j);
-          const bool found = depth[lane] > 0.0f;
-          state[element[j]] = found ? SlotState::Found : SlotState::Searched;
-          if (!found) continue;
-          contacts[element[j]] = {push.lane(lane), deepest.field.grad.lane(lane), depth[lane], deepest.point.lane(lane)};
-          touch(elements[element[j]]);
-          ++in_contact;
+          const ElementResult r = settle(depth[lane], 0, [&](float d) {
+            return Contact{push.lane(lane), deepest.field.grad.lane(lane), d, deepest.point.lane(lane)};
+          }, contacts[element[j]]);
+          state[element[j]] = r.state;
+          if (r.state == SlotState::Found) touch(elements[element[j]]);
+          in_contact += r.in_contact;
         }
       }
     }
