@@ -131,7 +131,7 @@ struct SheetOnSphere {
 void BM_StretchPass(benchmark::State& state) {
   SheetOnSphere s(static_cast<int>(state.range(0)));
   std::vector<float> lambda(s.topology.stretch.constraints.size());
-  SoaPositions soa;
+  PassScratch soa;
   for (auto _ : state) {
     project_group(s.topology.stretch, s.state.p, s.state.inv_mass, 0.0f, 0.002f, lambda, soa);
     benchmark::ClobberMemory();

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <vector>
@@ -35,8 +36,8 @@ struct Chain {
     for (int j = 0; j < 50; ++j) sink = sink * 7 + 1;
   }
   static std::size_t size_of(std::size_t k) { return k == 3 ? 0 : k % 4 == 1 ? 100 : kSize - 37 * k; }
-  void run(std::span<PhaseCounters> counters) {
-    parallel_phases(counters, 256, [](std::size_t k) { return ChunkRange(0, size_of(k), 256); },
+  void run(std::span<PhaseCounters> counters, PhaseShares& shares) {
+    parallel_phases(counters, shares, 256, [](std::size_t k) { return ChunkRange(0, size_of(k), 256); },
                     [&](std::size_t k, const ChunkRange& range) {
                       if (k > 0 && finished[k - 1].load() != size_of(k - 1)) ++early;
                       for (std::size_t i = range.begin(); i != range.end(); ++i) {
@@ -67,10 +68,11 @@ TEST(ParallelPhases, EachPhaseRunsWholeAfterTheOneBeforeOnAnyThreadCount) {
   const std::vector<std::uint64_t> expected = Chain::expected_last();
   for (std::size_t threads : {1, 2, 4}) {
     const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    PhaseShares shares;  // kept over the repeats: the slow first half moves the pieces' ends
     for (int repeat = 0; repeat < 20; ++repeat) {
       Chain chain;
       std::vector<PhaseCounters> counters(Chain::kPhases);
-      chain.run(counters);
+      chain.run(counters, shares);
       chain.expect_each_element_ran_once();
       ASSERT_EQ(chain.value.back(), expected) << threads << " threads, repeat " << repeat;
     }
@@ -85,10 +87,47 @@ TEST(ParallelPhases, AThreadThatNeverComesIsNotWaitedFor) {
   std::vector<Chain> chains(2);
   std::vector<std::vector<PhaseCounters>> counters(2);
   for (auto& c : counters) c = std::vector<PhaseCounters>(Chain::kPhases);
-  tbb::parallel_for(0, 2, 1, [&](int j) { chains[j].run(counters[j]); }, tbb::simple_partitioner());
+  std::vector<PhaseShares> shares(2);
+  tbb::parallel_for(0, 2, 1, [&](int j) { chains[j].run(counters[j], shares[j]); }, tbb::simple_partitioner());
   for (const Chain& chain : chains) {
     chain.expect_each_element_ran_once();
     EXPECT_EQ(chain.value.back(), expected);
+  }
+}
+
+// The shares follow the threads' speeds, within bounds, and cut every range into pieces that
+// cover it once, in order, whatever the shares.
+TEST(PhaseShares, FollowTheMeasuredSpeedsAndCoverEachRangeOnce) {
+  PhaseShares shares;
+  EXPECT_DOUBLE_EQ(shares.share(0, 2), 0.5) << "equal before any measurement";
+  const std::array<double, 2> seconds{2.0, 1.0};        // thread 0 half as fast
+  const std::array<std::size_t, 2> elements{1000, 1000};
+  for (int call = 0; call < 60; ++call) shares.update(seconds, elements);
+  EXPECT_NEAR(shares.share(0, 2), 0.9 / 3.0 + 0.1 / 2.0, PhaseShares::kSlack) << "the speeds are 1 : 2, a tenth held equal";
+  EXPECT_NEAR(shares.share(0, 2) + shares.share(1, 2), 1.0, 1e-12);
+  const double before = shares.share(0, 2);
+  shares.update(seconds, std::array<std::size_t, 2>{1000, 0});  // thread 1 ran nothing: no measurement
+  EXPECT_EQ(shares.share(0, 2), before);
+  for (int call = 0; call < 60; ++call)  // speeds that wobble by a few per cent move no piece's end
+    shares.update(std::array<double, 2>{call % 2 ? 2.1 : 1.9, 1.0}, elements);
+  EXPECT_EQ(shares.share(0, 2), before);
+  EXPECT_DOUBLE_EQ(shares.share(0, 3), 1.0 / 3.0) << "another team starts equal";
+  for (int call = 0; call < 60; ++call)
+    shares.update(std::array<double, 3>{1000.0, 1.0, 1.0}, std::array<std::size_t, 3>{10, 10, 10});
+  EXPECT_GT(shares.share(0, 3), 0.1 / 3.0) << "a tenth of an equal share at least";
+  EXPECT_NEAR(shares.share(0, 3) + shares.share(1, 3) + shares.share(2, 3), 1.0, 1e-12);
+  for (const std::size_t size : {0u, 1u, 7u, 1000u, 4097u}) {
+    const ChunkRange r(100, 100 + size);
+    for (const std::size_t pieces : {1u, 2u, 3u}) {
+      std::size_t expected_begin = r.begin();
+      for (std::size_t j = 0; j < pieces; ++j) {
+        const std::size_t begin = shares.piece_begin(r, j, pieces, 3), end = shares.piece_begin(r, j + 1, pieces, 3);
+        EXPECT_EQ(begin, expected_begin) << "size " << size << ", piece " << j << " of " << pieces;
+        EXPECT_LE(begin, end);
+        expected_begin = end;
+      }
+      EXPECT_EQ(expected_begin, r.end()) << "size " << size << ", " << pieces << " pieces";
+    }
   }
 }
 

@@ -3,6 +3,7 @@
 // Constrained Dynamics"): small functions of positions, inverse masses and rest values, free of the
 // cloth model so each one can be tested alone.
 #include <drape/cloth.hpp>
+#include <drape/parallel.hpp>
 
 #include <cmath>
 #include <span>
@@ -42,10 +43,12 @@ struct StrainPeak {
 };
 StrainPeak max_strain(const ConstraintGroup& group, std::span<const Vec3> x);
 
-/// The positions as three arrays of coordinates, where project_groups projects: kept by its caller
-/// (the stepper keeps one) and sized on first use, so no pass allocates.
-struct SoaPositions {
+/// What project_groups keeps from one call to the next, kept by its caller (the stepper keeps
+/// one): the positions as three arrays of coordinates, where it projects (sized on first use, so
+/// no pass allocates), and how its colours are shared among the threads.
+struct PassScratch {
   std::vector<float> x, y, z;
+  PhaseShares shares;
 };
 
 /// One projection of a group with its compliance (m/N) and multipliers, for project_groups.
@@ -57,13 +60,13 @@ struct GroupPass {
 /// Projects each pass's group once, colour after colour, pass after pass: the result of
 /// project_distance over each colour's constraints in turn, to the bit, for any thread count
 /// (the constraints of one colour touch disjoint vertices). The colours run as phases of one
-/// parallel region (parallel_phases), on the positions copied into `soa`: a colour's quads
+/// parallel region (parallel_phases), on the positions copied into `scratch`: a colour's quads
 /// (LaneQuad) four constraints at a time with whole-block loads and stores, its other
 /// constraints one at a time by project_ends.
 void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::span<const float> inv_mass,
-                    float dt_s, SoaPositions& soa);
+                    float dt_s, PassScratch& scratch);
 /// project_groups with a single pass.
 void project_group(const ConstraintGroup& group, std::span<Vec3> p, std::span<const float> inv_mass,
-                   float compliance, float dt_s, std::span<float> lambda, SoaPositions& soa);
+                   float compliance, float dt_s, std::span<float> lambda, PassScratch& scratch);
 
 }  // namespace drape

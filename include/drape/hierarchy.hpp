@@ -106,6 +106,7 @@ class HierarchySolver {
   };
   std::vector<Phase> plan_;
   std::vector<PhaseCounters> counters_;
+  PhaseShares shares_;
 };
 
 }  // namespace drape

@@ -13,7 +13,10 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
+#include <chrono>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -98,18 +101,74 @@ void serial_phases(std::size_t phases, RangeOf&& range_of, Run&& run) {
     if (!r.empty()) run(k, r);
   }
 }
+/// How parallel_phases cuts its phases among the threads, kept from one call to the next: each
+/// thread's share of every phase in proportion to the elements per second it ran in the calls
+/// before. This host's two cores are not always equally fast (one runs memory-bound loops up to
+/// 1.6 times slower than the other, for seconds at a time), and with equal pieces the faster
+/// thread waits for the slower at every phase. Where the pieces end changes no result.
+class PhaseShares {
+ public:
+  static constexpr std::size_t kMaxTeam = 64;
+  static constexpr double kSlack = 0.02;  ///< how far the speeds' estimate moves before the shares follow
+  /// The share of thread j out of `team` (equal until a call with that team has been measured).
+  double share(std::size_t j, std::size_t team) const { return team_ == team ? share_[j] : 1.0 / static_cast<double>(team); }
+  /// Where piece j of `pieces` (a piece per thread, or fewer) of range r begins: the shares' sum
+  /// before it, the same for every thread; piece `pieces` begins at r.end().
+  std::size_t piece_begin(const tbb::blocked_range<std::size_t>& r, std::size_t j, std::size_t pieces, std::size_t team) const {
+    if (j >= pieces) return r.end();
+    if (pieces != team) return r.begin() + r.size() * j / pieces;
+    double before = 0.0;
+    for (std::size_t i = 0; i < j; ++i) before += share(i, team);
+    return r.begin() + std::min(r.size(), static_cast<std::size_t>(before * static_cast<double>(r.size())));
+  }
+  /// Moves the estimate of the threads' speeds a quarter of the way to those measured
+  /// (elements[j] of piece j, run in seconds[j]), each mixed with a tenth of an equal share so that
+  /// no piece shrinks to nothing on one bad measurement, and not at all where a piece measured
+  /// nothing. The shares follow the estimate only once it is more than kSlack away: a piece's end
+  /// that moves on every call would move its vertices between the threads' caches on every call.
+  void update(std::span<const double> seconds, std::span<const std::size_t> elements) {
+    const std::size_t team = seconds.size();
+    if (team < 2 || team > kMaxTeam) return;
+    std::array<double, kMaxTeam> speed{};
+    double total = 0.0;
+    for (std::size_t j = 0; j < team; ++j) {
+      if (!(seconds[j] > 0.0) || elements[j] == 0) return;
+      speed[j] = static_cast<double>(elements[j]) / seconds[j];
+      total += speed[j];
+    }
+    const double equal = 1.0 / static_cast<double>(team);
+    if (team_ != team) {
+      team_ = team;
+      share_.fill(equal);
+      estimate_.fill(equal);
+    }
+    double drift = 0.0;
+    for (std::size_t j = 0; j < team; ++j) {
+      estimate_[j] = 0.75 * estimate_[j] + 0.25 * (0.9 * speed[j] / total + 0.1 * equal);
+      drift = std::max(drift, std::abs(estimate_[j] - share_[j]));
+    }
+    if (drift > kSlack) share_ = estimate_;
+  }
+
+ private:
+  std::array<double, kMaxTeam> share_{}, estimate_{};
+  std::size_t team_ = 0;  ///< the team the shares are for (0: none measured yet)
+};
+
 /// run(k, ChunkRange) over phases k = 0 .. counters.size() - 1 in order, each phase's range
-/// (range_of(k), a ChunkRange) cut into one piece per thread: piece j of every phase goes to the
-/// same thread while all take part (each meets its own vertices again, in its own cache), and a
-/// phase begins only once every piece of the one before it is done. For phases whose elements are
-/// independent of each other and depend on the phase before (a group's colours): the threads
-/// enter the scheduler once for all phases and wait for each other with an atomic counter per
-/// phase, where a parallel_chunks per phase costs a wake-up and a join each.
+/// (range_of(k), a ChunkRange) cut into one piece per thread, sized by `shares` (which this call
+/// updates): piece j of every phase goes to the same thread while all take part (each meets its
+/// own vertices again, in its own cache), and a phase begins only once every piece of the one
+/// before it is done. For phases whose elements are independent of each other and depend on the
+/// phase before (a group's colours): the threads enter the scheduler once for all phases and wait
+/// for each other with an atomic counter per phase, where a parallel_chunks per phase costs a
+/// wake-up and a join each.
 /// Never waits on a thread that has not started: a thread claims each piece it finds unclaimed,
 /// its own first, so one thread alone runs them all. Pieces hold at least `grain` elements.
 template <class RangeOf, class Run>
-void parallel_phases(std::span<PhaseCounters> counters, std::size_t grain, RangeOf&& range_of, Run&& run) {
-  const std::size_t team = std::min<std::size_t>(threads_allowed(), 64);
+void parallel_phases(std::span<PhaseCounters> counters, PhaseShares& shares, std::size_t grain, RangeOf&& range_of,
+                     Run&& run) {
+  const std::size_t team = std::min<std::size_t>(threads_allowed(), PhaseShares::kMaxTeam);
   const std::size_t phases = counters.size();
   if (team <= 1) return serial_phases(phases, range_of, run);
   auto pieces_of = [&](const ChunkRange& r) {
@@ -119,6 +178,14 @@ void parallel_phases(std::span<PhaseCounters> counters, std::size_t grain, Range
     c.claimed.store(0, std::memory_order_relaxed);
     c.done.store(0, std::memory_order_relaxed);
   }
+  // The elements of the pieces cut by the shares, piece by piece, and how long they took: piece j
+  // of every phase is its own thread's unless another took it over. One thread runs piece j of a
+  // phase, after every piece of the phase before: the sums need no atomics.
+  struct alignas(64) Measured {
+    double seconds = 0.0;
+    std::size_t elements = 0;
+  };
+  std::array<Measured, PhaseShares::kMaxTeam> measured{};
   auto take_part = [&](std::size_t own) {
     std::size_t pieces = 0;  // of the phase before
     for (std::size_t k = 0; k < phases; ++k) {
@@ -136,8 +203,15 @@ void parallel_phases(std::span<PhaseCounters> counters, std::size_t grain, Range
         const std::size_t j = (own + q) % pieces;
         const std::uint64_t bit = std::uint64_t{1} << j;
         if (counters[k].claimed.fetch_or(bit, std::memory_order_relaxed) & bit) continue;
-        const std::size_t begin = r.begin() + r.size() * j / pieces, end = r.begin() + r.size() * (j + 1) / pieces;
-        if (begin != end) run(k, ChunkRange(begin, end, grain));
+        const std::size_t begin = shares.piece_begin(r, j, pieces, team), end = shares.piece_begin(r, j + 1, pieces, team);
+        if (begin != end) {
+          const auto start = std::chrono::steady_clock::now();
+          run(k, ChunkRange(begin, end, grain));
+          if (pieces == team) {
+            measured[j].seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            measured[j].elements += end - begin;
+          }
+        }
         counters[k].done.fetch_add(1, std::memory_order_release);
       }
     }
@@ -145,6 +219,10 @@ void parallel_phases(std::span<PhaseCounters> counters, std::size_t grain, Range
   tbb::parallel_for(std::size_t{0}, team, std::size_t{1}, [&](std::size_t) {
     take_part(static_cast<std::size_t>(tbb::this_task_arena::current_thread_index()) % team);
   }, tbb::simple_partitioner());
+  std::array<double, PhaseShares::kMaxTeam> seconds;
+  std::array<std::size_t, PhaseShares::kMaxTeam> elements;
+  for (std::size_t j = 0; j < team; ++j) seconds[j] = measured[j].seconds, elements[j] = measured[j].elements;
+  shares.update(std::span(seconds).first(team), std::span(elements).first(team));
 }
 
 /// Runs work in an arena of its own: with the calling thread as its only worker (the loops inside

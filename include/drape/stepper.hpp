@@ -151,7 +151,7 @@ class Stepper {
   // Scratch reused by every substep: allocated once here.
   std::vector<float> stretch_lambda_, bend_lambda_;
   std::vector<GroupPass> passes_;  ///< the cloth constraints' passes of one solve
-  SoaPositions soa_;               ///< where they project
+  PassScratch pass_scratch_;       ///< where they project
   ContactSet contacts_;
   std::vector<VertexCorrection> corrections_;
   VertexMasses damping_masses_;  ///< the damping's weights, kept while the inverse masses stay

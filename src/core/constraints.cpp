@@ -66,7 +66,7 @@ struct BlockColumns {
 };
 
 struct LaneKernel {
-  SoaPositions& q;
+  PassScratch& q;
   std::span<const float> inv_mass;
   float* coordinate[3] = {q.x.data(), q.y.data(), q.z.data()};
 
@@ -122,13 +122,13 @@ struct LaneKernel {
 }  // namespace
 
 void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::span<const float> inv_mass,
-                    float dt_s, SoaPositions& soa) {
+                    float dt_s, PassScratch& scratch) {
   const std::size_t n = p.size();
-  soa.x.resize(n);
-  soa.y.resize(n);
-  soa.z.resize(n);
-  const LaneKernel kernel{soa, inv_mass};
-  // Phases: the copy into soa, the passes' colours in order, the copy back. A colour's range is
+  scratch.x.resize(n);
+  scratch.y.resize(n);
+  scratch.z.resize(n);
+  const LaneKernel kernel{scratch, inv_mass};
+  // Phases: the copy into the scratch, the passes' colours in order, the copy back. A colour's range is
   // its constraints; a piece's ends that fall inside a quad are taken to its end (every piece the
   // same way, so the pieces still cover the colour once). A colour of fewer than two grains is one
   // piece: one thread projects it, cheaper than sharing it.
@@ -143,7 +143,7 @@ void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::s
   std::array<Phase, kBatch> phases{};
   auto run = [&](std::size_t count) {
     parallel_phases(
-        std::span(counters).first(count), grain,
+        std::span(counters).first(count), scratch.shares, grain,
         [&](std::size_t k) {
           const Phase& ph = phases[k];
           if (ph.kind != Phase::Kind::Colour) return ChunkRange(0, n, vertex_grain);
@@ -154,11 +154,11 @@ void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::s
           const Phase& ph = phases[k];
           if (ph.kind == Phase::Kind::CopyIn) {
             for (std::size_t i = range.begin(); i != range.end(); ++i)
-              soa.x[i] = p[i].x(), soa.y[i] = p[i].y(), soa.z[i] = p[i].z();
+              scratch.x[i] = p[i].x(), scratch.y[i] = p[i].y(), scratch.z[i] = p[i].z();
             return;
           }
           if (ph.kind == Phase::Kind::CopyBack) {
-            for (std::size_t i = range.begin(); i != range.end(); ++i) p[i] = Vec3(soa.x[i], soa.y[i], soa.z[i]);
+            for (std::size_t i = range.begin(); i != range.end(); ++i) p[i] = Vec3(scratch.x[i], scratch.y[i], scratch.z[i]);
             return;
           }
           const ConstraintGroup& g = ph.pass->group;
@@ -199,9 +199,9 @@ void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::s
 }
 
 void project_group(const ConstraintGroup& group, std::span<Vec3> p, std::span<const float> inv_mass,
-                   float compliance, float dt_s, std::span<float> lambda, SoaPositions& soa) {
+                   float compliance, float dt_s, std::span<float> lambda, PassScratch& scratch) {
   const GroupPass pass{group, compliance, lambda};
-  project_groups({&pass, 1}, p, inv_mass, dt_s, soa);
+  project_groups({&pass, 1}, p, inv_mass, dt_s, scratch);
 }
 
 StrainPeak max_strain(const ConstraintGroup& group, std::span<const Vec3> x) {

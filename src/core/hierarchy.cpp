@@ -349,7 +349,7 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
     }
   };
   if (particles.size() < kSharedParticles) return serial_phases(plan_.size(), range_of, run);
-  parallel_phases(std::span(counters_), kGrain, range_of, run);
+  parallel_phases(std::span(counters_), shares_, kGrain, range_of, run);
 }
 
 }  // namespace drape

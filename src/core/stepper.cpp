@@ -153,7 +153,7 @@ void Stepper::advance(ClothState& s) {
   }
   for (int it = 0; it < settings_.iterations; ++it) {
     hierarchy_.solve(s.p, s.inv_mass);  // nothing without the hierarchy
-    project_groups(passes_, s.p, s.inv_mass, h, soa_);
+    project_groups(passes_, s.p, s.inv_mass, h, pass_scratch_);
     // Solved last, so the substep ends outside the solids; the solids moved over this substep once.
     if (stable)
       project_vertex_contacts(s.p, s.x, s.inv_mass, solids_, settings_.contact.thickness, it == 0 ? h : 0.0f, h,
