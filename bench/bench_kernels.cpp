@@ -131,9 +131,9 @@ struct SheetOnSphere {
 void BM_StretchPass(benchmark::State& state) {
   SheetOnSphere s(static_cast<int>(state.range(0)));
   std::vector<float> lambda(s.topology.stretch.constraints.size());
-  PassScratch soa;
+  PassScratch scratch;
   for (auto _ : state) {
-    project_group(s.topology.stretch, s.state.p, s.state.inv_mass, 0.0f, 0.002f, lambda, soa);
+    project_group(s.topology.stretch, s.state.p, s.state.inv_mass, 0.0f, 0.002f, lambda, scratch);
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.topology.stretch.constraints.size()));

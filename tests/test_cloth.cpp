@@ -245,8 +245,8 @@ TEST(Constraints, LanePassIsTheSequentialPassToTheBit) {
           tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
           std::vector<Vec3> p = start;
           std::vector<float> lambda = lambda0;
-          PassScratch soa;
-          project_group(*g, p, w, compliance, h, lambda, soa);
+          PassScratch scratch;
+          project_group(*g, p, w, compliance, h, lambda, scratch);
           const std::string where = std::string(m == &mesh ? "grid" : "mesh") + (g == &topo.stretch ? " stretch" : " bending") +
                                     ", compliance " + std::to_string(compliance) + ", threads " + std::to_string(threads);
           EXPECT_EQ(std::memcmp(p.data(), expected.data(), p.size() * sizeof(Vec3)), 0) << where;

@@ -100,20 +100,20 @@ TEST(ParallelPhases, AThreadThatNeverComesIsNotWaitedFor) {
 TEST(PhaseShares, FollowTheMeasuredSpeedsAndCoverEachRangeOnce) {
   PhaseShares shares;
   EXPECT_DOUBLE_EQ(shares.share(0, 2), 0.5) << "equal before any measurement";
-  const std::array<double, 2> seconds{2.0, 1.0};        // thread 0 half as fast
-  const std::array<std::size_t, 2> elements{1000, 1000};
-  for (int call = 0; call < 60; ++call) shares.update(seconds, elements);
+  using Measured = PhaseShares::Measured;
+  const std::array<Measured, 2> half_as_fast{Measured{2.0, 1000}, Measured{1.0, 1000}};  // thread 0 half as fast
+  for (int call = 0; call < 60; ++call) shares.update(half_as_fast);
   EXPECT_NEAR(shares.share(0, 2), 0.9 / 3.0 + 0.1 / 2.0, PhaseShares::kSlack) << "the speeds are 1 : 2, a tenth held equal";
   EXPECT_NEAR(shares.share(0, 2) + shares.share(1, 2), 1.0, 1e-12);
   const double before = shares.share(0, 2);
-  shares.update(seconds, std::array<std::size_t, 2>{1000, 0});  // thread 1 ran nothing: no measurement
+  shares.update(std::array<Measured, 2>{Measured{2.0, 1000}, Measured{1.0, 0}});  // thread 1 ran nothing: no measurement
   EXPECT_EQ(shares.share(0, 2), before);
   for (int call = 0; call < 60; ++call)  // speeds that wobble by a few per cent move no piece's end
-    shares.update(std::array<double, 2>{call % 2 ? 2.1 : 1.9, 1.0}, elements);
+    shares.update(std::array<Measured, 2>{Measured{call % 2 ? 2.1 : 1.9, 1000}, Measured{1.0, 1000}});
   EXPECT_EQ(shares.share(0, 2), before);
   EXPECT_DOUBLE_EQ(shares.share(0, 3), 1.0 / 3.0) << "another team starts equal";
   for (int call = 0; call < 60; ++call)
-    shares.update(std::array<double, 3>{1000.0, 1.0, 1.0}, std::array<std::size_t, 3>{10, 10, 10});
+    shares.update(std::array<Measured, 3>{Measured{1000.0, 10}, Measured{1.0, 10}, Measured{1.0, 10}});
   EXPECT_GT(shares.share(0, 3), 0.1 / 3.0) << "a tenth of an equal share at least";
   EXPECT_NEAR(shares.share(0, 3) + shares.share(1, 3) + shares.share(2, 3), 1.0, 1e-12);
   for (const std::size_t size : {0u, 1u, 7u, 1000u, 4097u}) {

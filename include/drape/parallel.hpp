@@ -110,11 +110,17 @@ class PhaseShares {
  public:
   static constexpr std::size_t kMaxTeam = 64;
   static constexpr double kSlack = 0.02;  ///< how far the speeds' estimate moves before the shares follow
+  /// What piece j of the phases ran in one call: its elements and the seconds they took. One line
+  /// each: the threads add to their own pieces' while the others run.
+  struct alignas(64) Measured {
+    double seconds = 0.0;
+    std::size_t elements = 0;
+  };
   /// The share of thread j out of `team` (equal until a call with that team has been measured).
   double share(std::size_t j, std::size_t team) const { return team_ == team ? share_[j] : 1.0 / static_cast<double>(team); }
   /// Where piece j of `pieces` (a piece per thread, or fewer) of range r begins: the shares' sum
   /// before it, the same for every thread; piece `pieces` begins at r.end().
-  std::size_t piece_begin(const tbb::blocked_range<std::size_t>& r, std::size_t j, std::size_t pieces, std::size_t team) const {
+  std::size_t piece_begin(const ChunkRange& r, std::size_t j, std::size_t pieces, std::size_t team) const {
     if (j >= pieces) return r.end();
     if (pieces != team) return r.begin() + r.size() * j / pieces;
     double before = 0.0;
@@ -122,18 +128,18 @@ class PhaseShares {
     return r.begin() + std::min(r.size(), static_cast<std::size_t>(before * static_cast<double>(r.size())));
   }
   /// Moves the estimate of the threads' speeds a quarter of the way to those measured
-  /// (elements[j] of piece j, run in seconds[j]), each mixed with a tenth of an equal share so that
+  /// (measured[j]: piece j's), each mixed with a tenth of an equal share so that
   /// no piece shrinks to nothing on one bad measurement, and not at all where a piece measured
   /// nothing. The shares follow the estimate only once it is more than kSlack away: a piece's end
   /// that moves on every call would move its vertices between the threads' caches on every call.
-  void update(std::span<const double> seconds, std::span<const std::size_t> elements) {
-    const std::size_t team = seconds.size();
+  void update(std::span<const Measured> measured) {
+    const std::size_t team = measured.size();
     if (team < 2 || team > kMaxTeam) return;
     std::array<double, kMaxTeam> speed{};
     double total = 0.0;
     for (std::size_t j = 0; j < team; ++j) {
-      if (!(seconds[j] > 0.0) || elements[j] == 0) return;
-      speed[j] = static_cast<double>(elements[j]) / seconds[j];
+      if (!(measured[j].seconds > 0.0) || measured[j].elements == 0) return;
+      speed[j] = static_cast<double>(measured[j].elements) / measured[j].seconds;
       total += speed[j];
     }
     const double equal = 1.0 / static_cast<double>(team);
@@ -178,14 +184,10 @@ void parallel_phases(std::span<PhaseCounters> counters, PhaseShares& shares, std
     c.claimed.store(0, std::memory_order_relaxed);
     c.done.store(0, std::memory_order_relaxed);
   }
-  // The elements of the pieces cut by the shares, piece by piece, and how long they took: piece j
-  // of every phase is its own thread's unless another took it over. One thread runs piece j of a
-  // phase, after every piece of the phase before: the sums need no atomics.
-  struct alignas(64) Measured {
-    double seconds = 0.0;
-    std::size_t elements = 0;
-  };
-  std::array<Measured, PhaseShares::kMaxTeam> measured{};
+  // The pieces cut by the shares, piece by piece: piece j of every phase is its own thread's
+  // unless another took it over. One thread runs piece j of a phase, after every piece of the
+  // phase before: the sums need no atomics.
+  std::array<PhaseShares::Measured, PhaseShares::kMaxTeam> measured{};
   auto take_part = [&](std::size_t own) {
     std::size_t pieces = 0;  // of the phase before
     for (std::size_t k = 0; k < phases; ++k) {
@@ -219,10 +221,7 @@ void parallel_phases(std::span<PhaseCounters> counters, PhaseShares& shares, std
   tbb::parallel_for(std::size_t{0}, team, std::size_t{1}, [&](std::size_t) {
     take_part(static_cast<std::size_t>(tbb::this_task_arena::current_thread_index()) % team);
   }, tbb::simple_partitioner());
-  std::array<double, PhaseShares::kMaxTeam> seconds;
-  std::array<std::size_t, PhaseShares::kMaxTeam> elements;
-  for (std::size_t j = 0; j < team; ++j) seconds[j] = measured[j].seconds, elements[j] = measured[j].elements;
-  shares.update(std::span(seconds).first(team), std::span(elements).first(team));
+  shares.update(std::span(measured).first(team));
 }
 
 /// Runs work in an arena of its own: with the calling thread as its only worker (the loops inside
