@@ -15,17 +15,17 @@ using namespace drape;
 
 namespace {
 
-/// A 1 m sheet of n x n vertices, tilted and shifted off the origin, with masses that vary.
+/// A 1 m sheet of n x n vertices, tilted and shifted off the origin by `offset`, with masses that vary.
 struct Sheet {
   std::vector<Vec3> x, v;
   std::vector<float> inv_mass;
-  explicit Sheet(int n) {
+  explicit Sheet(int n, const Vec3& offset = Vec3(0.4f, 1.2f, -0.7f)) {
     const Quat tilt = axis_angle_degrees(Vec3(1.0f, 0.3f, 0.0f), 35.0f);
     for (int r = 0; r < n; ++r)
       for (int c = 0; c < n; ++c) {
         const float side = static_cast<float>(n - 1);
         x.push_back(tilt * Vec3(static_cast<float>(c) / side - 0.5f, 0.0f, static_cast<float>(r) / side - 0.5f) +
-                    Vec3(0.4f, 1.2f, -0.7f));
+                    offset);
         inv_mass.push_back(1.0f / (0.001f * (1.0f + 0.5f * std::sin(0.37f * static_cast<float>(r * n + c)))));
       }
     v.assign(x.size(), Vec3::Zero());
@@ -55,17 +55,43 @@ RigidMotion spin() {
 }  // namespace
 
 TEST(Damping, KeepsTheRigidMotionExactly) {
-  Sheet s(24);
+  // The sums run in float, each piece about its first vertex: the motion comes out as exact for
+  // a sheet of many pieces 25 m from the origin as for a small one near it.
+  for (const auto& [n, offset] : {std::pair(24, Vec3(0.4f, 1.2f, -0.7f)), std::pair(150, Vec3(20.0f, 3.0f, -15.0f))}) {
+    SCOPED_TRACE(testing::Message() << n << " x " << n << " at " << offset.transpose());
+    Sheet s(n, offset);
+    VertexMasses masses;
+    RigidMotion given = spin();
+    given.centre = rigid_motion(s.x, s.v, masses.of(s.inv_mass)).centre;  // about the centre of mass
+    s.move_rigidly(given);
+    const RigidMotion found = rigid_motion(s.x, s.v, masses.of(s.inv_mass));
+    EXPECT_TRUE(found.linear.isApprox(given.linear, 1e-5f)) << found.linear.transpose();
+    EXPECT_TRUE(found.angular.isApprox(given.angular, 1e-5f)) << found.angular.transpose();
+    for (std::size_t i = 0; i < s.x.size(); ++i) {
+      const Vec3 after = damped(s.v[i], s.x[i], found, kept_fraction(10.0f, 0.002f));
+      ASSERT_LT((after - s.v[i]).norm(), 1e-5f) << "vertex " << i << ": a rigid motion is not damped";
+    }
+  }
+}
+
+TEST(Damping, FourAtATimeGivesTheScalarBits) {
+  Sheet s(23);  // 529 vertices: ranges that end between groups of four
   VertexMasses masses;
-  RigidMotion given = spin();
-  given.centre = rigid_motion(s.x, s.v, masses.of(s.inv_mass)).centre;  // about the centre of mass
-  s.move_rigidly(given);
-  const RigidMotion found = rigid_motion(s.x, s.v, masses.of(s.inv_mass));
-  EXPECT_TRUE(found.linear.isApprox(given.linear, 1e-5f)) << found.linear.transpose();
-  EXPECT_TRUE(found.angular.isApprox(given.angular, 1e-5f)) << found.angular.transpose();
+  s.move_rigidly(spin());
   for (std::size_t i = 0; i < s.x.size(); ++i) {
-    const Vec3 after = damped(s.v[i], s.x[i], found, kept_fraction(10.0f, 0.002f));
-    ASSERT_LT((after - s.v[i]).norm(), 1e-5f) << "vertex " << i << ": a rigid motion is not damped";
+    s.v[i] += Vec3(0.0f, 0.4f * std::sin(9.0f * s.x[i].x()), 0.2f * std::cos(7.0f * s.x[i].z()));
+    if (i % 11 == 3) s.inv_mass[i] = 0.0f;  // pinned: not damped
+  }
+  const RigidMotion rigid = rigid_motion(s.x, s.v, masses.of(s.inv_mass));
+  const float kept = kept_fraction(10.0f, 0.002f);
+  for (const auto& [begin, end] : {std::pair<std::size_t, std::size_t>(0, s.x.size()), {5, 11}, {7, 9}, {100, 100}}) {
+    std::vector<Vec3> lanes = s.v;
+    damp(lanes, s.x, s.inv_mass, rigid, kept, begin, end);
+    for (std::size_t i = 0; i < s.x.size(); ++i) {
+      const bool damps = i >= begin && i < end && s.inv_mass[i] > 0.0f;
+      const Vec3 scalar = damps ? damped(s.v[i], s.x[i], rigid, kept) : s.v[i];
+      ASSERT_EQ(lanes[i], scalar) << "vertex " << i << " of [" << begin << ", " << end << ")";
+    }
   }
 }
 

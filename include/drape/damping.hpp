@@ -24,23 +24,23 @@ struct RigidMotion {
   Vec3 velocity_at(const Vec3& x) const { return linear + angular.cross(x - centre); }
 };
 
-/// The masses rigid_motion weighs the vertices by, 1 / inv_mass in double (0 where pinned), kept
+/// The masses rigid_motion weighs the vertices by, 1 / inv_mass (0 where pinned), kept
 /// between calls: worked out again only when the inverse masses changed since the last call (a
 /// viewer's grab pins a vertex live), where each call divided once per vertex.
 class VertexMasses {
  public:
-  std::span<const double> of(std::span<const float> inv_mass);
+  std::span<const float> of(std::span<const float> inv_mass);
 
  private:
   std::vector<float> inv_mass_;  ///< the inverse masses mass_ was worked out from
-  std::vector<double> mass_;
+  std::vector<float> mass_;
 };
 
-/// The rigid motion of the free vertices (mass > 0, VertexMasses): mass-weighted sums in double,
-/// reduced in a fixed order, so the result is the same for any thread count. Where the vertices
-/// cannot turn about an axis (all on one line) there is no angular velocity about it. All zero
-/// when no vertex is free.
-RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::span<const double> mass);
+/// The rigid motion of the free vertices (mass > 0, VertexMasses): mass-weighted sums over pieces
+/// of the cloth in float, each about its first vertex, joined in double in a fixed order, so the
+/// result is the same for any thread count. Where the vertices cannot turn about an axis (all on
+/// one line) there is no angular velocity about it. All zero when no vertex is free.
+RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::span<const float> mass);
 
 /// The fraction of the deformation's velocity that a substep keeps: exp(-rate dt_s), so the
 /// deformation decays as exp(-rate t) whatever the substeps (rate in 1/s; 0 keeps it all).
@@ -51,5 +51,10 @@ inline Vec3 damped(const Vec3& v, const Vec3& x, const RigidMotion& rigid, float
   const Vec3 r = rigid.velocity_at(x);
   return r + kept * (v - r);
 }
+
+/// v[i] = damped(v[i], x[i], rigid, kept) for the free vertices (inv_mass > 0) of [begin, end),
+/// four at a time, each lane damped's result to the bit.
+void damp(std::span<Vec3> v, std::span<const Vec3> x, std::span<const float> inv_mass, const RigidMotion& rigid,
+          float kept, std::size_t begin, std::size_t end);
 
 }  // namespace drape

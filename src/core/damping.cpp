@@ -1,6 +1,8 @@
 #include <drape/damping.hpp>
 #include <drape/parallel.hpp>
 
+#include "lanes.hpp"
+
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
@@ -17,20 +19,6 @@ struct Moments {
   Eigen::Vector3d mx = Eigen::Vector3d::Zero(), mv = Eigen::Vector3d::Zero(), angular = Eigen::Vector3d::Zero();
   std::array<double, 6> second{};  // xx, yy, zz, xy, xz, yz of sum m x x^T
 
-  void add(const Vec3& xf, const Vec3& vf, double m) {
-    const Eigen::Vector3d x = xf.cast<double>(), v = vf.cast<double>();
-    const Eigen::Vector3d weighted = m * x;  // every moment below is linear in it
-    mass += m;
-    mx += weighted;
-    mv += m * v;
-    angular += weighted.cross(v);
-    second[0] += weighted.x() * x.x();
-    second[1] += weighted.y() * x.y();
-    second[2] += weighted.z() * x.z();
-    second[3] += weighted.x() * x.y();
-    second[4] += weighted.x() * x.z();
-    second[5] += weighted.y() * x.z();
-  }
   void join(const Moments& o) {
     mass += o.mass;
     mx += o.mx;
@@ -47,27 +35,81 @@ struct Moments {
   }
 };
 
+/// The moments of the vertices [begin, end), four at a time in float lanes about the first of them,
+/// r: offsets d = x - r within a piece are the piece's own size, not its distance from the
+/// origin, so float keeps about seven digits of each sum. Moved to the origin in double:
+/// sum m (r + d) = M r + sum m d, sum m (r + d) x v = r x sum m v + sum m d x v, and
+/// sum m (r + d)(r + d)^T = M r r^T + r (sum m d)^T + (sum m d) r^T + sum m d d^T.
+Moments piece_moments(std::span<const Vec3> x, std::span<const Vec3> v, std::span<const float> mass,
+                      std::size_t begin, std::size_t end) {
+  using namespace lanes;
+  const Vec3 r = x[begin];
+  const V3 origin = V3::splat(r);
+  F4 m_sum = splat(0.0f), s[6] = {m_sum, m_sum, m_sum, m_sum, m_sum, m_sum};
+  V3 md{m_sum, m_sum, m_sum}, mv = md, angular = md;
+  auto add = [&](F4 m, const V3& position, const V3& vel) {
+    const V3 d = position - origin, w = m * d;
+    m_sum += m;
+    md = md + w;
+    mv = mv + m * vel;
+    angular = angular + V3{w.y * vel.z - w.z * vel.y, w.z * vel.x - w.x * vel.z, w.x * vel.y - w.y * vel.x};
+    s[0] += w.x * d.x;
+    s[1] += w.y * d.y;
+    s[2] += w.z * d.z;
+    s[3] += w.x * d.y;
+    s[4] += w.x * d.z;
+    s[5] += w.y * d.z;
+  };
+  std::size_t i = begin;
+  for (; i + 4 <= end; i += 4) add(load(&mass[i]), V3::load(&x[i]), V3::load(&v[i]));
+  if (i < end) {  // the last vertices, the spare lanes repeating the last one, weighed 0
+    Index at[4];
+    F4 m = splat(0.0f);
+    for (std::size_t j = 0; j < 4; ++j) {
+      at[j] = static_cast<Index>(std::min(i + j, end - 1));
+      if (i + j < end) m[j] = mass[i + j];
+    }
+    add(m, V3::gather(x.data(), at), V3::gather(v.data(), at));
+  }
+  auto total = [](F4 l) {
+    const auto lane = [&](int k) { return static_cast<double>(l[k]); };
+    return (lane(0) + lane(1)) + (lane(2) + lane(3));
+  };
+  auto total3 = [&](const V3& lanes) { return Eigen::Vector3d(total(lanes.x), total(lanes.y), total(lanes.z)); };
+  const double mass_total = total(m_sum);
+  const Eigen::Vector3d at = r.cast<double>(), first = total3(md), momentum = total3(mv);
+  Moments out;
+  out.mass = mass_total;
+  out.mx = mass_total * at + first;
+  out.mv = momentum;
+  out.angular = at.cross(momentum) + total3(angular);
+  // xx, yy, zz, xy, xz, yz, as Moments::second lists them
+  constexpr int row[6] = {0, 1, 2, 0, 0, 1}, col[6] = {0, 1, 2, 1, 2, 2};
+  for (int k = 0; k < 6; ++k)
+    out.second[k] = mass_total * at[row[k]] * at[col[k]] + at[row[k]] * first[col[k]] + first[row[k]] * at[col[k]] +
+                    total(s[k]);
+  return out;
+}
+
 }  // namespace
 
-std::span<const double> VertexMasses::of(std::span<const float> inv_mass) {
+std::span<const float> VertexMasses::of(std::span<const float> inv_mass) {
   if (!std::equal(inv_mass.begin(), inv_mass.end(), inv_mass_.begin(), inv_mass_.end())) {
     inv_mass_.assign(inv_mass.begin(), inv_mass.end());
     mass_.resize(inv_mass.size());
-    for (std::size_t i = 0; i < inv_mass.size(); ++i)
-      mass_[i] = inv_mass[i] > 0.0f ? 1.0 / static_cast<double>(inv_mass[i]) : 0.0;
+    for (std::size_t i = 0; i < inv_mass.size(); ++i) mass_[i] = inv_mass[i] > 0.0f ? 1.0f / inv_mass[i] : 0.0f;
   }
   return mass_;
 }
 
-RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::span<const double> mass) {
+RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::span<const float> mass) {
   // Split the same way for any thread count, so the sums, and every damped velocity, are bit for
   // bit reproducible. Pieces of 1024 vertices: a 64 x 64 sheet's sums in four, which two threads
   // share (in pieces of 4096 one thread summed it alone: 7% of `stable`'s frame there).
   const Moments m = parallel_deterministic_fold(
       0, x.size(), 1024, Moments{},
       [&](const ChunkRange& range, Moments acc) {
-        for (std::size_t i = range.begin(); i != range.end(); ++i)
-          if (mass[i] > 0.0) acc.add(x[i], v[i], mass[i]);
+        acc.join(piece_moments(x, v, mass, range.begin(), range.end()));
         return acc;
       },
       [](Moments a, const Moments& b) {
@@ -95,6 +137,22 @@ RigidMotion rigid_motion(std::span<const Vec3> x, std::span<const Vec3> v, std::
   rigid.linear = u.cast<float>();
   rigid.angular = omega.cast<float>();
   return rigid;
+}
+
+void damp(std::span<Vec3> v, std::span<const Vec3> x, std::span<const float> inv_mass, const RigidMotion& rigid,
+          float kept, std::size_t begin, std::size_t end) {
+  using namespace lanes;
+  const V3 centre = V3::splat(rigid.centre), linear = V3::splat(rigid.linear), w = V3::splat(rigid.angular);
+  const F4 keep = splat(kept), zero = splat(0.0f);
+  std::size_t i = begin;
+  for (; i + 4 <= end; i += 4) {
+    // velocity_at's linear + angular x (x - centre), in Eigen's order of the cross product
+    const V3 d = V3::load(&x[i]) - centre, vel = V3::load(&v[i]);
+    const V3 r = linear + V3{w.y * d.z - w.z * d.y, w.z * d.x - w.x * d.z, w.x * d.y - w.y * d.x};
+    select(load(&inv_mass[i]) > zero, r + keep * (vel - r), vel).store(&v[i]);
+  }
+  for (; i < end; ++i)
+    if (inv_mass[i] > 0.0f) v[i] = damped(v[i], x[i], rigid, kept);
 }
 
 }  // namespace drape

@@ -1,8 +1,8 @@
 #pragma once
 // Four floats in one register (the GCC/Clang vector extension: SSE on x86-64, NEON on arm64), for
 // four elements at a time: the contact search's closed forms, stable's cells and vertex contacts,
-// the constraint pass's quads (with block loads and stores), the solids' samples (sphere_field.hpp)
-// and the strain's maximum. Each operation is the IEEE one of
+// the constraint pass's quads (with block loads and stores), the solids' samples (sphere_field.hpp),
+// the strain's maximum and the damping. Each operation is the IEEE one of
 // the scalar code, lane by lane, and the core is built without contraction into fused
 // multiply-adds (CMakeLists.txt), so a lane's result is the scalar code's to the bit wherever the
 // operations are written in its order. Eigen sums a 3-vector's dot product as x + (y + z): dot()
@@ -99,6 +99,24 @@ struct V3 {
     return {F4{p[i[0]].x(), p[i[1]].x(), p[i[2]].x(), p[i[3]].x()},
             F4{p[i[0]].y(), p[i[1]].y(), p[i[2]].y(), p[i[3]].y()},
             F4{p[i[0]].z(), p[i[1]].z(), p[i[2]].z(), p[i[3]].z()}};
+  }
+  /// The four consecutive points p[0] .. p[3]: three vector loads of their twelve floats, sorted
+  /// into coordinates by shuffles (a gather loads and inserts one float at a time).
+  static V3 load(const Vec3* p) {
+    static_assert(sizeof(Vec3) == 3 * sizeof(float));
+    const float* f = p->data();
+    // a = x0 y0 z0 x1, b = y1 z1 x2 y2, c = z2 x3 y3 z3
+    const F4 a = lanes::load(f), b = lanes::load(f + 4), c = lanes::load(f + 8);
+    return {__builtin_shufflevector(__builtin_shufflevector(a, b, 0, 3, 6, 7), c, 0, 1, 2, 5),
+            __builtin_shufflevector(__builtin_shufflevector(a, b, 1, 4, 7, 0), c, 0, 1, 2, 6),
+            __builtin_shufflevector(__builtin_shufflevector(a, b, 2, 5, 0, 0), c, 0, 1, 4, 7)};
+  }
+  /// load undone: the lanes stored as the four consecutive points p[0] .. p[3].
+  void store(Vec3* p) const {
+    float* f = p->data();
+    lanes::store(f, __builtin_shufflevector(__builtin_shufflevector(x, y, 0, 4, 1, 1), z, 0, 1, 4, 2));
+    lanes::store(f + 4, __builtin_shufflevector(__builtin_shufflevector(y, z, 1, 5, 2, 6), x, 0, 1, 6, 2));
+    lanes::store(f + 8, __builtin_shufflevector(__builtin_shufflevector(z, x, 2, 7, 3, 3), y, 0, 1, 7, 2));
   }
   Vec3 lane(int k) const { return {x[k], y[k], z[k]}; }
 };

@@ -123,12 +123,9 @@ void Stepper::advance(ClothState& s) {
   const RigidMotion rigid = rate > 0.0f ? rigid_motion(s.x, s.v, damping_masses_.of(s.inv_mass)) : RigidMotion{};
   const float kept = kept_fraction(rate, h);
   parallel_chunks(0, s.size(), kVertexGrain, [&](const ChunkRange& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      if (s.inv_mass[i] > 0.0f) {
-        if (rate > 0.0f) s.v[i] = damped(s.v[i], s.x[i], rigid, kept);
-        s.v[i] += h * g;
-      }
-    }
+    if (rate > 0.0f) damp(s.v, s.x, s.inv_mass, rigid, kept, range.begin(), range.end());
+    for (std::size_t i = range.begin(); i != range.end(); ++i)
+      if (s.inv_mass[i] > 0.0f) s.v[i] += h * g;
     coordinates(s.p, range) = coordinates(s.x, range) + h * coordinates(s.v, range);
   });
   stats_.predict_s = seconds_since(t0);
