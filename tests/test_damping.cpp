@@ -128,6 +128,25 @@ TEST(Damping, SameBitsForAnyThreadCount) {
   EXPECT_EQ(one.angular, two.angular);
 }
 
+// The rigid motion does not depend on the unit of mass: the sums run in float, so a cloth of any
+// weight, down to inverse masses that have no float reciprocal, gives the same finite motion.
+TEST(Damping, AnyUnitOfMass) {
+  Sheet s(40);
+  s.move_rigidly(spin());
+  for (std::size_t i = 0; i < s.x.size(); ++i) s.v[i].y() += 0.3f * std::sin(5.0f * s.x[i].x());
+  VertexMasses masses;
+  const RigidMotion reference = rigid_motion(s.x, s.v, masses.of(s.inv_mass));
+  for (float scale : {1e-36f, 1e-42f, 1e30f}) {
+    std::vector<float> inv_mass = s.inv_mass;
+    for (float& w : inv_mass) w *= scale;
+    const RigidMotion scaled = rigid_motion(s.x, s.v, masses.of(inv_mass));
+    ASSERT_TRUE(scaled.linear.allFinite() && scaled.angular.allFinite()) << "inverse masses times " << scale;
+    EXPECT_TRUE(scaled.centre.isApprox(reference.centre, 1e-5f)) << scale << ": " << scaled.centre.transpose();
+    EXPECT_TRUE(scaled.linear.isApprox(reference.linear, 1e-5f)) << scale << ": " << scaled.linear.transpose();
+    EXPECT_TRUE(scaled.angular.isApprox(reference.angular, 1e-5f)) << scale << ": " << scaled.angular.transpose();
+  }
+}
+
 TEST(Damping, PinnedVerticesAndDegenerateCloths) {
   VertexMasses masses;  // one for all the calls below: it must follow the inverse masses' changes
   // A line of vertices cannot turn about itself: no spin about the line, and nothing undefined.

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 
 namespace drape {
 namespace {
@@ -96,8 +97,18 @@ Moments piece_moments(std::span<const Vec3> x, std::span<const Vec3> v, std::spa
 std::span<const float> VertexMasses::of(std::span<const float> inv_mass) {
   if (!std::equal(inv_mass.begin(), inv_mass.end(), inv_mass_.begin(), inv_mass_.end())) {
     inv_mass_.assign(inv_mass.begin(), inv_mass.end());
+    // Scaled by a power of two, so that the heaviest free vertex weighs between 1/2 and 1: the
+    // rigid motion does not change with the unit of mass, no float sum overflows however heavy
+    // the cloth, and the scaling is exact, so the sums are the unscaled ones' to the bit wherever
+    // those do not overflow. The quotient in double (rounded once more to float, it is the float
+    // quotient): a subnormal inverse mass has no float reciprocal.
+    float lightest_inverse = 0.0f;
+    for (float w : inv_mass)
+      if (w > 0.0f && (lightest_inverse == 0.0f || w < lightest_inverse)) lightest_inverse = w;
+    const double unit = lightest_inverse > 0.0f ? std::ldexp(1.0, std::ilogb(lightest_inverse)) : 1.0;
     mass_.resize(inv_mass.size());
-    for (std::size_t i = 0; i < inv_mass.size(); ++i) mass_[i] = inv_mass[i] > 0.0f ? 1.0f / inv_mass[i] : 0.0f;
+    for (std::size_t i = 0; i < inv_mass.size(); ++i)
+      mass_[i] = inv_mass[i] > 0.0f ? static_cast<float>(unit / static_cast<double>(inv_mass[i])) : 0.0f;
   }
   return mass_;
 }
