@@ -431,6 +431,8 @@ TEST_F(SceneFiles, OutOfRangeValues) {
       {"solids.0.friction=-0.1", "solids.0.friction: must be >= 0, got -0.1"},
       {"contact.thickness=-0.001", "contact.thickness: must be >= 0, got -0.001"},
       {"cloth.total_mass=0", "cloth.total_mass: must be > 0, got 0"},
+      {"cloth.total_mass=1e38", "cloth.total_mass: must be <= 1e+09, got 1e+38"},
+      {"cloth.density=2e9", "cloth.density: must be <= 1e+09, got 2e+09"},
       {"solids.0.scale=0", "solids.0.scale: must be > 0, got 0"},
       {"output.every=0", "output.every: must be >= 1, got 0"},
       {"metrics.window=[2, 1]", "metrics.window.1: must be > 2, got 1"},
@@ -471,7 +473,7 @@ TEST_F(SceneFiles, NonFiniteNumbers) {
   // JSON has no NaN or infinity, but 1e999 overflows to infinity when parsed.
   expect_error(write("inf.json", R"({"time_step": 1e999})"), "time_step", "must be finite");
   expect_error(write("inf_vector.json", R"({"gravity": [0, -1e999, 0]})"), "gravity.1", "must be finite");
-  expect_error(write("float.json", R"({"cloth": {"total_mass": 1e300}})"), "cloth.total_mass",
+  expect_error(write("float.json", R"({"cloth": {"stretch_compliance": 1e300}})"), "cloth.stretch_compliance",
                "must be finite as a float");
   const fs::path file = write_json("scene.json", small_scene());
   expect_error_from(file, {"time_step=1e999"}, "--set time_step=1e999", "time_step", "must be finite");

@@ -714,10 +714,13 @@ std::optional<ClothAbove> read_cloth(const Object& root, const std::filesystem::
 
   if (o.has("total_mass") && o.has("density"))
     o.check().fail(o.path("density"), "give either 'total_mass' or 'density', not both");
+  // The solver's multipliers and the hierarchy's sums grow with the mass: near float's 3e38 they
+  // overflow (a 1e38 kg sheet went non-finite), so a cloth weighs at most a million tonnes.
+  constexpr Bound kMass{0.0, true, 1e9};
   if (o.has("density"))
-    scene.mass = {MassSpec::Kind::AreaDensity, o.real("density", required, greater(0.0))};
+    scene.mass = {MassSpec::Kind::AreaDensity, o.real("density", required, kMass)};
   else
-    scene.mass = {MassSpec::Kind::TotalMass, o.real("total_mass", MassSpec{}.value, greater(0.0))};
+    scene.mass = {MassSpec::Kind::TotalMass, o.real("total_mass", MassSpec{}.value, kMass)};
   scene.initial_velocity = o.vec3("velocity", Vec3::Zero());
   scene.step.stretch_compliance = o.real("stretch_compliance", scene.step.stretch_compliance, at_least(0.0));
   scene.step.bend_compliance = o.real("bend_compliance", scene.step.bend_compliance, at_least(0.0));
