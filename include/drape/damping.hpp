@@ -25,9 +25,9 @@ struct RigidMotion {
 };
 
 /// The masses rigid_motion weighs the vertices by, 1 / inv_mass in a unit of mass near the
-/// heaviest free vertex's (0 where pinned), kept between calls: worked out again only when the inverse masses
-/// changed since the last call (a viewer's grab pins a vertex live), where each call divided once
-/// per vertex.
+/// heaviest free vertex's (0 where pinned), kept between calls: worked out again only when the
+/// inverse masses changed since the last call (a viewer's grab pins a vertex live), where each
+/// call divided once per vertex.
 class VertexMasses {
  public:
   std::span<const float> of(std::span<const float> inv_mass);

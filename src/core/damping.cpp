@@ -53,7 +53,7 @@ Moments piece_moments(std::span<const Vec3> x, std::span<const Vec3> v, std::spa
     m_sum += m;
     md = md + w;
     mv = mv + m * vel;
-    angular = angular + V3{w.y * vel.z - w.z * vel.y, w.z * vel.x - w.x * vel.z, w.x * vel.y - w.y * vel.x};
+    angular = angular + cross(w, vel);
     s[0] += w.x * d.x;
     s[1] += w.y * d.y;
     s[2] += w.z * d.z;
@@ -157,9 +157,7 @@ void damp(std::span<Vec3> v, std::span<const Vec3> x, std::span<const float> inv
   const F4 keep = splat(kept), zero = splat(0.0f);
   std::size_t i = begin;
   for (; i + 4 <= end; i += 4) {
-    // velocity_at's linear + angular x (x - centre), in Eigen's order of the cross product
-    const V3 d = V3::load(&x[i]) - centre, vel = V3::load(&v[i]);
-    const V3 r = linear + V3{w.y * d.z - w.z * d.y, w.z * d.x - w.x * d.z, w.x * d.y - w.y * d.x};
+    const V3 r = linear + cross(w, V3::load(&x[i]) - centre), vel = V3::load(&v[i]);  // velocity_at's
     select(load(&inv_mass[i]) > zero, r + keep * (vel - r), vel).store(&v[i]);
   }
   for (; i < end; ++i)
