@@ -84,22 +84,24 @@ TEST(Hierarchy, NoneForAMeshThatIsNotAGrid) {
 // Coarse constraints bound the distance of points of an inextensible sheet by their rest distance:
 // at rest and after an isometric bend they are all satisfied, so a solve moves nothing.
 TEST(Hierarchy, LeavesAnInextensibleSheetAlone) {
-  const ClothMesh mesh = grid(33, 17);
-  const ClothTopology topo = build_topology(mesh);
-  HierarchySolver solver(topo, StepSettings::kHierarchyAll, 2);
-  ASSERT_FALSE(solver.empty());
-  const std::vector<float> inv_mass(topo.vertex_count, 1.0f);
-  for (const float radius : {0.0f, 0.3f}) {  // flat, then rolled around the z axis: lengths kept
-    std::vector<Vec3> p = mesh.positions;
-    for (std::size_t i = 0; radius > 0.0f && i < p.size(); ++i) {
-      const Vec3& x = mesh.positions[i];
-      const float angle = x.x() / radius;
-      p[i] = Vec3(radius * std::sin(angle), radius * (1.0f - std::cos(angle)), x.z());
+  for (const auto& [columns, rows] : {std::pair(33, 17), std::pair(129, 97)}) {  // solved alone, then shared
+    const ClothMesh mesh = grid(columns, rows);
+    const ClothTopology topo = build_topology(mesh);
+    HierarchySolver solver(topo, StepSettings::kHierarchyAll, 2);
+    ASSERT_FALSE(solver.empty());
+    const std::vector<float> inv_mass(topo.vertex_count, 1.0f);
+    for (const float radius : {0.0f, 0.3f}) {  // flat, then rolled around the z axis: lengths kept
+      std::vector<Vec3> p = mesh.positions;
+      for (std::size_t i = 0; radius > 0.0f && i < p.size(); ++i) {
+        const Vec3& x = mesh.positions[i];
+        const float angle = x.x() / radius;
+        p[i] = Vec3(radius * std::sin(angle), radius * (1.0f - std::cos(angle)), x.z());
+      }
+      const std::vector<Vec3> before = p;
+      solver.solve(p, inv_mass);
+      for (std::size_t i = 0; i < p.size(); ++i)
+        ASSERT_LT((p[i] - before[i]).norm(), 1e-6f) << columns << " x " << rows << ", radius " << radius << ", vertex " << i;
     }
-    const std::vector<Vec3> before = p;
-    solver.solve(p, inv_mass);
-    for (std::size_t i = 0; i < p.size(); ++i)
-      ASSERT_LT((p[i] - before[i]).norm(), 1e-6f) << "radius " << radius << ", vertex " << i;
   }
 }
 
@@ -108,22 +110,24 @@ TEST(Hierarchy, LeavesAnInextensibleSheetAlone) {
 // centre of mass, which stretches the edges at the pinned corner. The fine pass that follows a
 // solve in the stepper handles those; errors of one substep are far smaller than this.)
 TEST(Hierarchy, PullsAStretchedSheetBackAndKeepsThePins) {
-  const ClothMesh mesh = grid(65, 65);
-  const ClothTopology topo = build_topology(mesh);
-  HierarchySolver solver(topo, StepSettings::kHierarchyAll, 4);
-  std::vector<float> inv_mass(topo.vertex_count, 1.0f);
-  inv_mass[0] = 0.0f;
-  std::vector<Vec3> p = mesh.positions;
-  for (Vec3& x : p) x = mesh.positions[0] + 1.1f * (x - mesh.positions[0]);  // 10% longer, about vertex 0
-  auto mean_strain = [&] {
-    double sum = 0.0;
-    for (const DistanceConstraint& c : topo.stretch.constraints) sum += std::abs((p[c.a] - p[c.b]).norm() / c.rest - 1.0f);
-    return sum / static_cast<double>(topo.stretch.constraints.size());
-  };
-  ASSERT_NEAR(mean_strain(), 0.1, 1e-4);
-  solver.solve(p, inv_mass);
-  EXPECT_EQ(p[0], mesh.positions[0]);
-  EXPECT_LT(mean_strain(), 0.03) << "measured 0.019";
+  for (const int n : {65, 129}) {  // solved alone, then shared
+    const ClothMesh mesh = grid(n, n);
+    const ClothTopology topo = build_topology(mesh);
+    HierarchySolver solver(topo, StepSettings::kHierarchyAll, 4);
+    std::vector<float> inv_mass(topo.vertex_count, 1.0f);
+    inv_mass[0] = 0.0f;
+    std::vector<Vec3> p = mesh.positions;
+    for (Vec3& x : p) x = mesh.positions[0] + 1.1f * (x - mesh.positions[0]);  // 10% longer, about vertex 0
+    auto mean_strain = [&] {
+      double sum = 0.0;
+      for (const DistanceConstraint& c : topo.stretch.constraints) sum += std::abs((p[c.a] - p[c.b]).norm() / c.rest - 1.0f);
+      return sum / static_cast<double>(topo.stretch.constraints.size());
+    };
+    ASSERT_NEAR(mean_strain(), 0.1, 1e-4);
+    solver.solve(p, inv_mass);
+    EXPECT_EQ(p[0], mesh.positions[0]);
+    EXPECT_LT(mean_strain(), 0.03) << n << " x " << n << ": measured 0.019 at both sizes";
+  }
 }
 
 // The problem the hierarchy is for: with one Gauss-Seidel pass per substep, a hanging 64 x 64
@@ -176,6 +180,81 @@ TEST(Hierarchy, LargeSolveSameForAnyThreadCount) {
     } else {
       EXPECT_EQ(std::memcmp(p.data(), expected.data(), p.size() * sizeof(Vec3)), 0) << threads << " threads";
     }
+  }
+}
+
+// A shared hierarchy runs by strips of rows and the seams between them (plan() in hierarchy.cpp).
+// Its plan must do every loop of the solve once, each constraint once per pass, and the pieces of
+// a phase, which threads run side by side, must share no particle: none writes a position that
+// another piece reads or writes.
+TEST(Hierarchy, SharedPlanDoesEachLoopOnceAndItsPiecesShareNoParticle) {
+  using Kind = HierarchySolver::Task::Kind;
+  struct Case {
+    int columns, rows;
+    std::size_t phases;
+  };
+  // 128 x 128: strips 16 rows apart, the two finest levels by strips (2 phases a pass, 2 passes), the
+  // others in one phase, and one for the fine vertices; 256 x 256: 32 rows, three levels by strips.
+  for (const Case& c : {Case{128, 128, 10}, Case{121, 117, 10}, Case{256, 256, 14}, Case{401, 30, 1}}) {
+    const ClothTopology topo = build_topology(grid(c.columns, c.rows));
+    const int iterations = 2;
+    const HierarchySolver solver(topo, StepSettings::kHierarchyAll, iterations);
+    const auto& levels = solver.hierarchy().levels;
+    const std::string at = std::to_string(c.columns) + " x " + std::to_string(c.rows);
+    ASSERT_GE(levels.front().vertices.size(), 2800u) << at << ": a shared hierarchy";
+    EXPECT_EQ(solver.phase_count(), c.phases) << at;
+    std::vector<std::vector<int>> done(5 * levels.size());  // by kind and level: each entry's count
+    for (std::size_t l = 0; l < levels.size(); ++l) {
+      done[5 * l + static_cast<int>(Kind::Weights)].assign(levels[l].vertices.size(), 0);
+      done[5 * l + static_cast<int>(Kind::Sides)].assign(levels[l].sides.constraints.size(), 0);
+      done[5 * l + static_cast<int>(Kind::Cells)].assign(levels[l].cells.size(), 0);
+      done[5 * l + static_cast<int>(Kind::Prolong)].assign(levels[l].children.size(), 0);
+    }
+    std::vector<int> started(topo.vertex_count, 0);
+    for (std::size_t k = 0; k < solver.phase_count(); ++k) {
+      const auto pieces = solver.pieces(k);
+      std::vector<int> writer(topo.vertex_count, -1);  // the piece that writes p there; -2 for two
+      std::vector<std::vector<Index>> reads(pieces.size());
+      for (std::size_t q = 0; q < pieces.size(); ++q) {
+        auto write = [&](Index v) { writer[v] = writer[v] == -1 || writer[v] == static_cast<int>(q) ? static_cast<int>(q) : -2; };
+        for (const HierarchySolver::Task& t : pieces[q]) {
+          const HierarchyLevel& L = levels[t.level];
+          for (std::size_t j = t.begin; j != t.end; ++j) {
+            if (t.kind == Kind::Start) {
+              ++started[solver.starts()[j]];
+              reads[q].push_back(solver.starts()[j]);
+              continue;
+            }
+            ++done[5 * t.level + static_cast<int>(t.kind)][j];
+            if (t.kind == Kind::Sides) {
+              write(L.sides.constraints[j].a);
+              write(L.sides.constraints[j].b);
+            } else if (t.kind == Kind::Cells) {
+              for (const Index v : L.cells[j].corners) write(v);
+            } else if (t.kind == Kind::Prolong) {
+              write(L.children[j].vertex);
+              for (std::size_t i = 0; i < 4; ++i)
+                if (L.children[j].weights[i] > 0.0f) reads[q].push_back(L.children[j].parents[i]);
+            }
+          }
+        }
+      }
+      for (std::size_t q = 0; q < pieces.size(); ++q)
+        for (const Index v : reads[q]) {
+          ASSERT_NE(writer[v], -2) << at << ", phase " << k << ": vertex " << v << " written by two pieces";
+          ASSERT_TRUE(writer[v] == -1 || writer[v] == static_cast<int>(q))
+              << at << ", phase " << k << ": vertex " << v << " read by piece " << q << ", written by " << writer[v];
+        }
+      for (Index v = 0; v < topo.vertex_count; ++v) ASSERT_NE(writer[v], -2) << at << ", phase " << k << ": vertex " << v;
+    }
+    for (std::size_t l = 0; l < levels.size(); ++l)
+      for (const Kind kind : {Kind::Weights, Kind::Sides, Kind::Cells, Kind::Prolong}) {
+        const int expected = kind == Kind::Sides || kind == Kind::Cells ? iterations : 1;
+        const auto& counts = done[5 * l + static_cast<int>(kind)];
+        for (std::size_t j = 0; j < counts.size(); ++j)
+          ASSERT_EQ(counts[j], expected) << at << ", level " << l << ", kind " << static_cast<int>(kind) << ", entry " << j;
+      }
+    for (const Index v : levels.front().vertices) ASSERT_EQ(started[v], 1) << at << ": the start of particle " << v;
   }
 }
 

@@ -24,10 +24,12 @@
 // Masses are compared with the state's at every solve and weighed again where they changed (a
 // viewer's grab pins a vertex live): a coarse particle weighs its own mass plus its children's
 // weighted masses, and is pinned where it or a child is; pinned vertices never move. Built once, with every scratch array, so a solve allocates
-// nothing; each colour is projected in parallel and every other loop writes disjoint entries, so the
-// result is the same for any thread count. A hierarchy whose finest level has fewer than 2,800
-// particles (a grid under about 105 x 105) is solved on the calling thread: its loops are too short
-// to share.
+// nothing. A hierarchy whose finest level has fewer than 2,800 particles (a grid under about 105 x
+// 105) is solved on the calling thread, level by level, each colour in turn: its loops are too short
+// to share. A larger one is cut into strips of rows and the seams between them (plan() in
+// hierarchy.cpp): the strips' constraints share no particle, so two threads solve the strips side
+// by side and then the seams, a phase each per pass; the same plan on any thread count, so the same
+// result.
 #include <drape/cloth.hpp>
 #include <drape/parallel.hpp>
 
@@ -90,6 +92,24 @@ class HierarchySolver {
   /// every level's corrections down to the fine vertices. Nothing when empty.
   void solve(std::span<Vec3> p, std::span<const float> inv_mass);
 
+  /// One loop of the solve over a range [begin, end) of one of its arrays: the particles whose
+  /// start positions it records (starts()), or level `level`'s particles (their weights), sides,
+  /// cells or children (their prolongation).
+  struct Task {
+    enum class Kind : std::uint8_t { Start, Weights, Sides, Cells, Prolong } kind;
+    std::uint32_t level, begin, end;
+  };
+  /// The solve's plan (for its tests): phases, run one after another, of pieces that share no
+  /// particle, each a run of tasks that one thread does in order.
+  std::size_t phase_count() const { return phase_pieces_.empty() ? 0 : phase_pieces_.size() - 1; }
+  std::vector<std::span<const Task>> pieces(std::size_t phase) const {
+    std::vector<std::span<const Task>> out;
+    for (std::uint32_t q = phase_pieces_[phase]; q != phase_pieces_[phase + 1]; ++q)
+      out.push_back(std::span(tasks_).subspan(piece_tasks_[q], piece_tasks_[q + 1] - piece_tasks_[q]));
+    return out;
+  }
+  std::span<const Index> starts() const { return starts_; }
+
  private:
   Hierarchy hierarchy_;
   int iterations_ = 1;
@@ -99,12 +119,12 @@ class HierarchySolver {
   void weigh(std::span<const float> inv_mass);
   std::vector<float> w_;                      ///< inverse masses of the level being projected, by fine vertex
   std::vector<Vec3> start_;                   ///< p at the start of the solve, by fine vertex
-  /// The solve's loops in order, each a phase of parallel_phases (its elements independent).
-  struct Phase {
-    enum class Kind : std::uint8_t { Start, Weights, Sides, Cells, Prolong } kind;
-    std::uint32_t level, colour;
-  };
-  std::vector<Phase> plan_;
+  std::vector<Task> tasks_;
+  std::vector<std::uint32_t> piece_tasks_;   ///< piece q is tasks_[piece_tasks_[q], piece_tasks_[q + 1])
+  std::vector<std::uint32_t> phase_pieces_;  ///< phase k is pieces [phase_pieces_[k], phase_pieces_[k + 1])
+  std::vector<Index> starts_;
+  void plan(const ClothTopology& topology);
+  void run(const Task& task, std::span<Vec3> p, std::span<const float> inv_mass);
   std::vector<PhaseCounters> counters_;
   PhaseShares shares_;
 };

@@ -125,7 +125,9 @@ class PhaseShares {
     if (pieces != team) return r.begin() + r.size() * j / pieces;
     double before = 0.0;
     for (std::size_t i = 0; i < j; ++i) before += share(i, team);
-    return r.begin() + std::min(r.size(), static_cast<std::size_t>(before * static_cast<double>(r.size())));
+    // Rounded: a range of a few pieces of work (the hierarchy's strips) stays cut in the middle
+    // while the shares move about a half.
+    return r.begin() + std::min(r.size(), static_cast<std::size_t>(before * static_cast<double>(r.size()) + 0.5));
   }
   /// Moves the estimate of the threads' speeds a quarter of the way to those measured
   /// (measured[j]: piece j's), each mixed with a tenth of an equal share so that

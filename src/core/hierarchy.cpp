@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 #include <limits>
+#include <span>
 #include <unordered_map>
 
 namespace drape {
@@ -251,23 +253,158 @@ HierarchySolver::HierarchySolver(const ClothTopology& topology, int max_levels, 
   mass_.assign(topology.vertex_count, 0.0f);
   w_.assign(topology.vertex_count, 0.0f);
   start_.assign(topology.vertex_count, Vec3::Zero());
-  // The solve, coarsest level first: the start positions once, then per level its weights, its
-  // sides and cells colour by colour `iterations` times, and the prolongation to the finer level.
-  using Kind = Phase::Kind;
-  plan_.push_back({Kind::Start, 0, 0});
-  for (std::size_t l = hierarchy_.levels.size(); l-- > 0;) {
-    const HierarchyLevel& L = hierarchy_.levels[l];
-    const auto level = static_cast<std::uint32_t>(l);
-    plan_.push_back({Kind::Weights, level, 0});
-    for (int it = 0; it < iterations_; ++it) {
-      for (std::size_t c = 0; c < L.sides.colour_count(); ++c)
-        plan_.push_back({Kind::Sides, level, static_cast<std::uint32_t>(c)});
-      for (std::size_t c = 0; c + 1 < L.cell_offsets.size(); ++c)
-        plan_.push_back({Kind::Cells, level, static_cast<std::uint32_t>(c)});
-    }
-    plan_.push_back({Kind::Prolong, level, 0});
+  plan(topology);
+}
+
+void HierarchySolver::plan(const ClothTopology& topology) {
+  // The sheet's rows fall into strips between seam rows `spacing` apart (a power of two): strip s
+  // owns the rows after seam s - 1 up to and including seam s, the last strip those after the last
+  // seam. A level of stride at most spacing / 4 has every seam among its rows, and its constraints,
+  // at most a stride high, touch at most one seam each. Those that touch none lie inside one strip
+  // and share no particle with another strip's; those of one seam reach a stride either side of it
+  // at most, and share none with another seam's. So a pass over such a level is two phases: the
+  // strips side by side, each its constraints colour by colour, then the seams. A strip also
+  // records the start positions, sets the weights and carries the coarser level's corrections
+  // down for the particles of its rows, before any constraint of the level touches them. The
+  // coarser levels, a few hundred particles, run as one piece. At N = 128 that is 10 phases where
+  // one per colour took 111, and each thread keeps its own rows from one level to the next.
+  using Kind = Task::Kind;
+  const auto& levels = hierarchy_.levels;
+  const int columns = topology.grid_columns, rows = topology.grid_rows;
+  // Some eight strips, so that two threads share them evenly whatever their cores' speeds; none
+  // where the calling thread solves alone (kSharedParticles): every level is then one piece.
+  const bool shared = levels.front().vertices.size() >= kSharedParticles;
+  int spacing = 4;
+  while (12 * spacing <= rows) spacing *= 2;
+  const int seams = shared ? (rows - 2) / spacing : 0, strips = seams + 1;
+  std::size_t whole = 0;  // the finest level that runs as one piece; the finer ones run by strips
+  while (shared && whole < levels.size() && 4 * levels[whole].stride <= spacing) ++whole;
+
+  auto row_of = [&](Index v) { return static_cast<int>(v) / columns; };
+  auto strip_of = [&](int row) { return std::min(row == 0 ? 0 : (row - 1) / spacing, strips - 1); };
+  // The group of a constraint over rows low .. high: strip s as s, seam k (row (k + 1) spacing) as
+  // strips + k.
+  auto group_of = [&](int low, int high) {
+    const int seam = high / spacing;
+    return seam >= 1 && seam <= seams && seam * spacing >= low ? strips + seam - 1 : strip_of(low);
+  };
+  auto side_group = [&](const DistanceConstraint& c) {
+    return group_of(std::min(row_of(c.a), row_of(c.b)), std::max(row_of(c.a), row_of(c.b)));
+  };
+  auto cell_group = [&](const HierarchyLevel::Cell& c) { return group_of(row_of(c.corners[0]), row_of(c.corners[2])); };
+  // Each colour of the levels by strips ordered by group (in its order within a group), so that a
+  // group's share of a colour is one range. The solve takes the sides one by one, not in quads.
+  for (std::size_t l = 0; l < whole; ++l) {
+    HierarchyLevel& L = hierarchy_.levels[l];
+    auto by_group = [](auto first, std::size_t begin, std::size_t end, auto&& group) {
+      std::ranges::stable_sort(first + static_cast<std::ptrdiff_t>(begin), first + static_cast<std::ptrdiff_t>(end), {},
+                               group);
+    };
+    for (std::size_t c = 0; c < L.sides.colour_count(); ++c)
+      by_group(L.sides.constraints.begin(), L.sides.colour_offsets[c], L.sides.colour_offsets[c + 1], side_group);
+    for (std::size_t c = 0; c + 1 < L.cell_offsets.size(); ++c)
+      by_group(L.cells.begin(), L.cell_offsets[c], L.cell_offsets[c + 1], cell_group);
+    L.sides.quads.clear();
+    L.sides.quad_offsets.clear();
   }
-  counters_ = std::vector<PhaseCounters>(plan_.size());
+
+  piece_tasks_.assign(1, 0);
+  phase_pieces_.assign(1, 0);
+  auto add = [&](Kind kind, std::size_t level, std::size_t begin, std::size_t end) {
+    if (begin != end)
+      tasks_.push_back({kind, static_cast<std::uint32_t>(level), static_cast<std::uint32_t>(begin),
+                        static_cast<std::uint32_t>(end)});
+  };
+  auto end_piece = [&] {
+    if (tasks_.size() != piece_tasks_.back()) piece_tasks_.push_back(static_cast<std::uint32_t>(tasks_.size()));
+  };
+  auto end_phase = [&] {
+    if (piece_tasks_.size() - 1 != phase_pieces_.back())
+      phase_pieces_.push_back(static_cast<std::uint32_t>(piece_tasks_.size() - 1));
+  };
+  // The range of a level's particles or children (row by row) in the rows of strip s.
+  auto in_strip = [&](const auto& entries, auto&& vertex_of, int s) {
+    const auto found = std::ranges::equal_range(entries, s, {}, [&](const auto& x) { return strip_of(row_of(vertex_of(x))); });
+    return std::pair(static_cast<std::size_t>(found.begin() - entries.begin()),
+                     static_cast<std::size_t>(found.end() - entries.begin()));
+  };
+  auto particles_of = [&](std::size_t l, int s) { return in_strip(levels[l].vertices, [](Index v) { return v; }, s); };
+  auto children_of = [&](std::size_t l, int s) {
+    return in_strip(levels[l].children, [](const HierarchyLevel::Child& c) { return c.vertex; }, s);
+  };
+  // A pass over level l's constraints of one group (every one on the coarser levels), colour by colour.
+  auto pass = [&](std::size_t l, int group) {
+    const HierarchyLevel& L = levels[l];
+    auto share = [&](const auto& all, std::size_t begin, std::size_t end, auto&& group_of_entry) {
+      if (l >= whole) return std::pair(begin, end);
+      const auto colour = std::span(all).subspan(begin, end - begin);
+      const auto found = std::ranges::equal_range(colour, group, {}, group_of_entry);
+      return std::pair(begin + static_cast<std::size_t>(found.begin() - colour.begin()),
+                       begin + static_cast<std::size_t>(found.end() - colour.begin()));
+    };
+    for (std::size_t c = 0; c < L.sides.colour_count(); ++c) {
+      const auto [b, e] = share(L.sides.constraints, L.sides.colour_offsets[c], L.sides.colour_offsets[c + 1], side_group);
+      add(Kind::Sides, l, b, e);
+    }
+    for (std::size_t c = 0; c + 1 < L.cell_offsets.size(); ++c) {
+      const auto [b, e] = share(L.cells, L.cell_offsets[c], L.cell_offsets[c + 1], cell_group);
+      add(Kind::Cells, l, b, e);
+    }
+  };
+
+  // The coarser levels, coarsest first, as one piece: their particles' start positions, then per
+  // level its weights, its passes and the prolongation to the next (alone, to the fine vertices).
+  if (whole < levels.size()) {
+    add(Kind::Start, 0, 0, levels[whole].vertices.size());
+    starts_ = levels[whole].vertices;
+    for (std::size_t l = levels.size(); l-- > whole;) {
+      add(Kind::Weights, l, 0, levels[l].vertices.size());
+      for (int it = 0; it < iterations_; ++it) pass(l, 0);
+      if (l > whole || whole == 0) add(Kind::Prolong, l, 0, levels[l].children.size());
+    }
+    end_piece();
+    end_phase();
+  }
+  // The finer levels by strips, then by seams, each pass; the first of them starts the particles
+  // the coarser levels lack.
+  const std::vector<Index> started = starts_;
+  for (std::size_t l = whole; l-- > 0;) {
+    for (int it = 0; it < iterations_; ++it) {
+      for (int s = 0; s < strips; ++s) {
+        if (it == 0) {
+          if (l + 1 == whole) {
+            const auto [b, e] = particles_of(0, s);
+            const std::size_t first = starts_.size();
+            std::ranges::copy_if(std::span(levels[0].vertices).subspan(b, e - b), std::back_inserter(starts_),
+                                 [&](Index v) { return !std::ranges::binary_search(started, v); });
+            add(Kind::Start, 0, first, starts_.size());
+          }
+          if (l + 1 < levels.size()) {
+            const auto [b, e] = children_of(l + 1, s);
+            add(Kind::Prolong, l + 1, b, e);
+          }
+          const auto [b, e] = particles_of(l, s);
+          add(Kind::Weights, l, b, e);
+        }
+        pass(l, s);
+        end_piece();
+      }
+      end_phase();
+      for (int k = 0; k < seams; ++k) {
+        pass(l, strips + k);
+        end_piece();
+      }
+      end_phase();
+    }
+  }
+  // The fine vertices the levels lack take the finest level's corrections, strip by strip.
+  for (int s = 0; whole > 0 && s < strips; ++s) {
+    const auto [b, e] = children_of(0, s);
+    add(Kind::Prolong, 0, b, e);
+    end_piece();
+  }
+  end_phase();
+  counters_ = std::vector<PhaseCounters>(phase_count());
 }
 
 void HierarchySolver::weigh(std::span<const float> inv_mass) {
@@ -299,57 +436,48 @@ void HierarchySolver::solve(std::span<Vec3> p, std::span<const float> inv_mass) 
   // tenth of the weighing.
   if (!std::equal(inv_mass.begin(), inv_mass.end(), weighed_.begin(), weighed_.end())) weigh(inv_mass);
 
-  const std::vector<Index>& particles = levels.front().vertices;  // every level's particles
+  auto range_of = [&](std::size_t k) { return ChunkRange(phase_pieces_[k], phase_pieces_[k + 1], 1); };
+  auto run_pieces = [&](std::size_t, const ChunkRange& pieces) {
+    for (std::size_t q = pieces.begin(); q != pieces.end(); ++q)
+      for (std::uint32_t t = piece_tasks_[q]; t != piece_tasks_[q + 1]; ++t) run(tasks_[t], p, inv_mass);
+  };
+  if (levels.front().vertices.size() < kSharedParticles) return serial_phases(counters_.size(), range_of, run_pieces);
+  parallel_phases(std::span(counters_), shares_, 1, range_of, run_pieces);
+}
+
+void HierarchySolver::run(const Task& task, std::span<Vec3> p, std::span<const float> inv_mass) {
+  const HierarchyLevel& L = hierarchy_.levels[task.level];
   const std::span<const float> w = w_;
-  // The phases of plan_ in one entry into the scheduler: each waits for the one before.
-  auto range_of = [&](std::size_t k) {
-    const Phase& ph = plan_[k];
-    const HierarchyLevel& L = levels[ph.level];
-    switch (ph.kind) {
-      case Phase::Kind::Start: return ChunkRange(0, particles.size(), kGrain);
-      case Phase::Kind::Weights: return ChunkRange(0, L.vertices.size(), kGrain);
-      case Phase::Kind::Sides:
-        return ChunkRange(L.sides.colour_offsets[ph.colour], L.sides.colour_offsets[ph.colour + 1], kGrain);
-      case Phase::Kind::Cells: return ChunkRange(L.cell_offsets[ph.colour], L.cell_offsets[ph.colour + 1], kGrain);
-      case Phase::Kind::Prolong: return ChunkRange(0, L.children.size(), kGrain);
-    }
-    return ChunkRange(0, 0, kGrain);
-  };
-  auto run = [&](std::size_t k, const ChunkRange& range) {
-    const Phase& ph = plan_[k];
-    const HierarchyLevel& L = levels[ph.level];
-    switch (ph.kind) {
-      case Phase::Kind::Start:
-        for (std::size_t j = range.begin(); j != range.end(); ++j) start_[particles[j]] = p[particles[j]];
-        break;
-      case Phase::Kind::Weights:
-        for (std::size_t j = range.begin(); j != range.end(); ++j) w_[L.vertices[j]] = inv_mass_[ph.level][j];
-        break;
-      case Phase::Kind::Sides:
-        for (std::size_t j = range.begin(); j < range.end(); j += 4)
-          project_sides(&L.sides.constraints[j], std::min<std::size_t>(4, range.end() - j), p, w);
-        break;
-      case Phase::Kind::Cells:
-        for (std::size_t j = range.begin(); j < range.end(); j += 4) {
-          auto cell = [&](std::size_t q) { return &L.cells[std::min(j + q, range.end() - 1)]; };
-          project_cells({cell(0), cell(1), cell(2), cell(3)}, p, w);
-        }
-        break;
-      case Phase::Kind::Prolong:
-        // The children have not moved since the solve began: they take their parents' displacement.
-        for (std::size_t j = range.begin(); j != range.end(); ++j) {
-          const HierarchyLevel::Child& child = L.children[j];
-          if (inv_mass[child.vertex] == 0.0f) continue;
-          Vec3 d = Vec3::Zero();
-          for (std::size_t q = 0; q < 4; ++q)
-            if (child.weights[q] > 0.0f) d += child.weights[q] * (p[child.parents[q]] - start_[child.parents[q]]);
-          p[child.vertex] += d;
-        }
-        break;
-    }
-  };
-  if (particles.size() < kSharedParticles) return serial_phases(plan_.size(), range_of, run);
-  parallel_phases(std::span(counters_), shares_, kGrain, range_of, run);
+  const std::size_t begin = task.begin, end = task.end;
+  switch (task.kind) {
+    case Task::Kind::Start:
+      for (std::size_t j = begin; j != end; ++j) start_[starts_[j]] = p[starts_[j]];
+      break;
+    case Task::Kind::Weights:
+      for (std::size_t j = begin; j != end; ++j) w_[L.vertices[j]] = inv_mass_[task.level][j];
+      break;
+    case Task::Kind::Sides:
+      for (std::size_t j = begin; j < end; j += 4)
+        project_sides(&L.sides.constraints[j], std::min<std::size_t>(4, end - j), p, w);
+      break;
+    case Task::Kind::Cells:
+      for (std::size_t j = begin; j < end; j += 4) {
+        auto cell = [&](std::size_t q) { return &L.cells[std::min(j + q, end - 1)]; };
+        project_cells({cell(0), cell(1), cell(2), cell(3)}, p, w);
+      }
+      break;
+    case Task::Kind::Prolong:
+      // The children have not moved since the solve began: they take their parents' displacement.
+      for (std::size_t j = begin; j != end; ++j) {
+        const HierarchyLevel::Child& child = L.children[j];
+        if (inv_mass[child.vertex] == 0.0f) continue;
+        Vec3 d = Vec3::Zero();
+        for (std::size_t q = 0; q < 4; ++q)
+          if (child.weights[q] > 0.0f) d += child.weights[q] * (p[child.parents[q]] - start_[child.parents[q]]);
+        p[child.vertex] += d;
+      }
+      break;
+  }
 }
 
 }  // namespace drape
