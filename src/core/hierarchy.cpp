@@ -43,12 +43,14 @@ AxisParents axis_parents(int k, const std::vector<int>& coarse) {
   return {2, {lo, hi}, {1.0f - t, t}};
 }
 
-/// A coarse level's colours are a few dozen constraints: cheaper on this thread than waking the others.
+/// The weighing's pieces (particles): a coarse level's are a few dozen, cheaper on this thread than
+/// waking the others.
 constexpr std::size_t kGrain = 256;
 /// A hierarchy whose finest level has fewer particles is solved on the calling thread alone: its
-/// loops are too short to share. Shared, the particles moved between the cores' caches from loop to
-/// loop; `stable`'s constraint phase on two threads took 1.28 times as long at N = 64 (1,089
-/// particles), 1.18 at N = 96 (2,401), and 0.94 at N = 112 (3,249) as solved alone (2026-12-15).
+/// loops are too short to share. Shared colour by colour, the particles moved between the cores'
+/// caches from loop to loop; `stable`'s constraint phase on two threads took 1.28 times as long at
+/// N = 64 (1,089 particles), 1.18 at N = 96 (2,401), and 0.94 at N = 112 (3,249) as solved alone
+/// (2026-12-15). Shared by strips (plan()), N = 64 took 0.99-1.02 times as long: no gain either.
 constexpr std::size_t kSharedParticles = 2800;
 
 /// |p_a - p_b| <= rest, by inverse masses w_a and w_b, four pairs at once (lanes.hpp); nothing for a
