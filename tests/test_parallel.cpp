@@ -131,5 +131,18 @@ TEST(PhaseShares, FollowTheMeasuredSpeedsAndCoverEachRangeOnce) {
   }
 }
 
+// A range of a few pieces of work (the hierarchy's eight strips) is cut at the nearest one: with
+// thread 0 a little slower, its share under 0.49, it still takes four strips, not three.
+TEST(PhaseShares, CutAShortRangeAtTheNearestElement) {
+  PhaseShares shares;
+  using Measured = PhaseShares::Measured;
+  for (int call = 0; call < 60; ++call) shares.update(std::array<Measured, 2>{Measured{8.0 / 7.0, 1000}, Measured{1.0, 1000}});
+  // The estimate heads for 0.9 x 7 / 15 + 0.05 = 0.47; the shares follow it once it is kSlack away.
+  ASSERT_GT(shares.share(0, 2), 0.46);
+  ASSERT_LT(shares.share(0, 2), 0.49);
+  EXPECT_EQ(shares.piece_begin(ChunkRange(0, 8), 1, 2, 2), 4u);
+  EXPECT_EQ(shares.piece_begin(ChunkRange(0, 1000), 1, 2, 2), static_cast<std::size_t>(1000 * shares.share(0, 2) + 0.5));
+}
+
 }  // namespace
 }  // namespace drape
