@@ -190,17 +190,21 @@ TEST(Hierarchy, LargeSolveSameForAnyThreadCount) {
 TEST(Hierarchy, SharedPlanDoesEachLoopOnceAndItsPiecesShareNoParticle) {
   using Kind = HierarchySolver::Task::Kind;
   struct Case {
-    int columns, rows;
+    int columns, rows, levels;
     std::size_t phases;
   };
   // 128 x 128: strips 16 rows apart, the two finest levels by strips (2 phases a pass, 2 passes), the
-  // others in one phase, and one for the fine vertices; 256 x 256: 32 rows, three levels by strips.
-  for (const Case& c : {Case{128, 128, 10}, Case{121, 117, 10}, Case{256, 256, 14}, Case{401, 30, 1}}) {
+  // others in one phase, and one for the fine vertices; 256 x 256: 32 rows, three levels by strips;
+  // one level only: no coarser ones.
+  constexpr int all = StepSettings::kHierarchyAll;
+  for (const Case& c : {Case{128, 128, all, 10}, Case{121, 117, all, 10}, Case{256, 256, all, 14}, Case{401, 30, all, 1},
+                        Case{128, 128, 1, 5}}) {
     const ClothTopology topo = build_topology(grid(c.columns, c.rows));
     const int iterations = 2;
-    const HierarchySolver solver(topo, StepSettings::kHierarchyAll, iterations);
+    const HierarchySolver solver(topo, c.levels, iterations);
     const auto& levels = solver.hierarchy().levels;
-    const std::string at = std::to_string(c.columns) + " x " + std::to_string(c.rows);
+    const std::string at = std::to_string(c.columns) + " x " + std::to_string(c.rows) + ", " +
+                           std::to_string(levels.size()) + " levels";
     ASSERT_GE(levels.front().vertices.size(), 2800u) << at << ": a shared hierarchy";
     EXPECT_EQ(solver.phase_count(), c.phases) << at;
     std::vector<std::vector<int>> done(5 * levels.size());  // by kind and level: each entry's count
