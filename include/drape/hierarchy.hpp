@@ -85,6 +85,7 @@ class HierarchySolver {
   HierarchySolver() = default;
   HierarchySolver(const ClothTopology& topology, int max_levels, int iterations_per_level);
 
+  /// The levels it solves: build_hierarchy's, each colour of a shared one ordered by its strips.
   const Hierarchy& hierarchy() const { return hierarchy_; }
   bool empty() const { return hierarchy_.empty(); }
 
