@@ -9,7 +9,6 @@
 #include <cstdint>
 #include <iterator>
 #include <limits>
-#include <span>
 #include <unordered_map>
 
 namespace drape {
@@ -299,8 +298,8 @@ void HierarchySolver::plan(const ClothTopology& topology) {
   for (std::size_t l = 0; l < whole; ++l) {
     HierarchyLevel& L = hierarchy_.levels[l];
     auto by_group = [](auto first, std::size_t begin, std::size_t end, auto&& group) {
-      std::ranges::stable_sort(first + static_cast<std::ptrdiff_t>(begin), first + static_cast<std::ptrdiff_t>(end), {},
-                               group);
+      std::stable_sort(first + static_cast<std::ptrdiff_t>(begin), first + static_cast<std::ptrdiff_t>(end),
+                       [&](const auto& x, const auto& y) { return group(x) < group(y); });
     };
     for (std::size_t c = 0; c < L.sides.colour_count(); ++c)
       by_group(L.sides.constraints.begin(), L.sides.colour_offsets[c], L.sides.colour_offsets[c + 1], side_group);
@@ -324,11 +323,16 @@ void HierarchySolver::plan(const ClothTopology& topology) {
     if (piece_tasks_.size() - 1 != phase_pieces_.back())
       phase_pieces_.push_back(static_cast<std::uint32_t>(piece_tasks_.size() - 1));
   };
+  // The indices of the entries [begin, end) from `first`, ordered by key(entry), whose key is `value`.
+  auto with_key = [](auto first, std::size_t begin, std::size_t end, auto&& key, int value) {
+    const auto from = first + static_cast<std::ptrdiff_t>(begin), to = first + static_cast<std::ptrdiff_t>(end);
+    const auto low = std::partition_point(from, to, [&](const auto& x) { return key(x) < value; });
+    const auto high = std::partition_point(low, to, [&](const auto& x) { return key(x) == value; });
+    return std::pair(static_cast<std::size_t>(low - first), static_cast<std::size_t>(high - first));
+  };
   // The range of a level's particles or children (row by row) in the rows of strip s.
   auto in_strip = [&](const auto& entries, auto&& vertex_of, int s) {
-    const auto found = std::ranges::equal_range(entries, s, {}, [&](const auto& x) { return strip_of(row_of(vertex_of(x))); });
-    return std::pair(static_cast<std::size_t>(found.begin() - entries.begin()),
-                     static_cast<std::size_t>(found.end() - entries.begin()));
+    return with_key(entries.begin(), 0, entries.size(), [&](const auto& x) { return strip_of(row_of(vertex_of(x))); }, s);
   };
   auto particles_of = [&](std::size_t l, int s) { return in_strip(levels[l].vertices, [](Index v) { return v; }, s); };
   auto children_of = [&](std::size_t l, int s) {
@@ -337,12 +341,8 @@ void HierarchySolver::plan(const ClothTopology& topology) {
   // A pass over level l's constraints of one group (every one on the coarser levels), colour by colour.
   auto pass = [&](std::size_t l, int group) {
     const HierarchyLevel& L = levels[l];
-    auto share = [&](const auto& all, std::size_t begin, std::size_t end, auto&& group_of_entry) {
-      if (l >= whole) return std::pair(begin, end);
-      const auto colour = std::span(all).subspan(begin, end - begin);
-      const auto found = std::ranges::equal_range(colour, group, {}, group_of_entry);
-      return std::pair(begin + static_cast<std::size_t>(found.begin() - colour.begin()),
-                       begin + static_cast<std::size_t>(found.end() - colour.begin()));
+    auto share = [&](const auto& entries, std::size_t begin, std::size_t end, auto&& group_of_entry) {
+      return l >= whole ? std::pair(begin, end) : with_key(entries.begin(), begin, end, group_of_entry, group);
     };
     for (std::size_t c = 0; c < L.sides.colour_count(); ++c) {
       const auto [b, e] = share(L.sides.constraints, L.sides.colour_offsets[c], L.sides.colour_offsets[c + 1], side_group);
@@ -377,8 +377,10 @@ void HierarchySolver::plan(const ClothTopology& topology) {
           if (l + 1 == whole) {
             const auto [b, e] = particles_of(0, s);
             const std::size_t first = starts_.size();
-            std::ranges::copy_if(std::span(levels[0].vertices).subspan(b, e - b), std::back_inserter(starts_),
-                                 [&](Index v) { return !std::ranges::binary_search(started, v); });
+            const auto& all = levels[0].vertices;
+            std::copy_if(all.begin() + static_cast<std::ptrdiff_t>(b), all.begin() + static_cast<std::ptrdiff_t>(e),
+                         std::back_inserter(starts_),
+                         [&](Index v) { return !std::binary_search(started.begin(), started.end(), v); });
             add(Kind::Start, 0, first, starts_.size());
           }
           if (l + 1 < levels.size()) {
