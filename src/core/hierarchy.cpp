@@ -369,7 +369,8 @@ void HierarchySolver::plan(const ClothTopology& topology) {
   }
   // The finer levels by strips, then by seams, each pass; the first of them starts the particles
   // the coarser levels lack.
-  const std::vector<Index> started = starts_;
+  const std::span<const Index> started =
+      whole < levels.size() ? std::span<const Index>(levels[whole].vertices) : std::span<const Index>();
   for (std::size_t l = whole; l-- > 0;) {
     for (int it = 0; it < iterations_; ++it) {
       for (int s = 0; s < strips; ++s) {
