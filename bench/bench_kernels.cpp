@@ -152,6 +152,22 @@ void BM_HierarchySolve(benchmark::State& state) {
 }
 BENCHMARK(BM_HierarchySolve)->Arg(32)->Arg(64)->Arg(128)->Unit(benchmark::kMicrosecond);
 
+// The same with masses that change at every solve, as `stable`'s support makes them
+// (support_inverse_masses): two sets of inverse masses in turn, so each solve weighs the levels.
+void BM_HierarchySolveSupported(benchmark::State& state) {
+  SheetOnSphere s(static_cast<int>(state.range(0)));
+  HierarchySolver hierarchy(s.topology, StepSettings::kHierarchyAll, 2);
+  std::vector<float> heavier(s.state.inv_mass);
+  for (std::size_t i = 0; i < heavier.size(); i += 3) heavier[i] *= 0.2f;
+  bool turn = false;
+  for (auto _ : state) {
+    hierarchy.solve(s.state.p, (turn = !turn) ? std::span<const float>(heavier) : s.state.inv_mass);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.state.size()));
+}
+BENCHMARK(BM_HierarchySolveSupported)->Arg(64)->Arg(128)->Unit(benchmark::kMicrosecond);
+
 // The damping's reduction (damping.hpp): the cloth's rigid motion, once per substep.
 void BM_RigidMotion(benchmark::State& state) {
   SheetOnSphere s(static_cast<int>(state.range(0)));

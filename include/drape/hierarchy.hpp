@@ -64,7 +64,7 @@ struct HierarchyLevel {
     std::array<float, 4> weights;
   };
   std::vector<Child> children;
-  /// For the masses: each particle's children (indices into `children`) and weights, compressed
+  /// For the masses: each particle's children (their fine vertex indices) and weights, compressed
   /// rows over `vertices`.
   std::vector<std::size_t> child_offsets;
   std::vector<std::pair<Index, float>> child_entries;

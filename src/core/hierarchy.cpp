@@ -233,7 +233,7 @@ Hierarchy build_hierarchy(const ClothTopology& topology, int max_levels, int min
         }
         for (std::size_t k = 0; k < 4; ++k)
           if (child.weights[k] > 0.0f)
-            shares[particle.at(child.parents[k])].push_back({static_cast<Index>(L.children.size()), child.weights[k]});
+            shares[particle.at(child.parents[k])].push_back({child.vertex, child.weights[k]});
         L.children.push_back(child);
       }
     }
@@ -413,18 +413,21 @@ void HierarchySolver::plan(const ClothTopology& topology) {
 }
 
 void HierarchySolver::weigh(std::span<const float> inv_mass) {
-  constexpr float pinned = std::numeric_limits<float>::infinity();
-  parallel_each<Split::Even>(0, inv_mass.size(), kGrain,
-                             [&](std::size_t i) { mass_[i] = inv_mass[i] > 0.0f ? 1.0f / inv_mass[i] : pinned; });
+  // 1 / 0 is infinite: a pinned vertex weighs infinitely much, and 1 / infinity = 0 pins the coarse
+  // particle it is a share of. Without branches the loops go four lanes at a time (under `stable`'s
+  // support the masses change at every solve).
+  parallel_chunks<Split::Even>(0, inv_mass.size(), kGrain, [&](const ChunkRange& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) mass_[i] = 1.0f / inv_mass[i];
+  });
   for (std::size_t l = 0; l < hierarchy_.levels.size(); ++l) {
     const HierarchyLevel& L = hierarchy_.levels[l];
     parallel_each<Split::Even>(0, L.vertices.size(), kGrain, [&](std::size_t k) {
       const Index j = L.vertices[k];
       float m = mass_[j];
       for (std::size_t e = L.child_offsets[k]; e != L.child_offsets[k + 1]; ++e)
-        m += L.child_entries[e].second * mass_[L.children[L.child_entries[e].first].vertex];
+        m += L.child_entries[e].second * mass_[L.child_entries[e].first];
       mass_[j] = m;
-      inv_mass_[l][k] = m == pinned ? 0.0f : 1.0f / m;
+      inv_mass_[l][k] = 1.0f / m;
     });
   }
   weighed_.assign(inv_mass.begin(), inv_mass.end());
