@@ -167,3 +167,27 @@ TEST(ContactInsideTheSolve, SphereFourAtATimeGivesTheScalarBits) {
   EXPECT_EQ(mismatches, 0u);
   EXPECT_GT(moved, n / 10) << "pushed out";
 }
+
+// The support's masses (support_inverse_masses): support times the mass on the solid, the vertex's
+// own mass kSupportBand thicknesses further out, linear in inverse mass between; the nearer of the
+// two searches counts, and pinned vertices stay pinned.
+TEST(Support, WeighsTheClothThatRestsOnASolidHeavier) {
+  const float t = kThickness, band = kSupportBand * kThickness;
+  const std::vector<float> inv_mass = {2.0f, 2.0f, 2.0f, 2.0f, 2.0f, 0.0f, 2.0f};
+  const std::vector<float> clearance = {-0.001f, t, t + 0.5f * band, t + band, 1.0f, t, 1.0f};
+  std::vector<float> previous = clearance;
+  previous[6] = t;  // on the solid at the search before: it still counts as resting there
+  std::vector<float> out(inv_mass.size());
+  support_inverse_masses(inv_mass, clearance, previous, t, 5.0f, out, 0, out.size());
+  EXPECT_FLOAT_EQ(out[0], 0.4f) << "inside the solid: support times the mass";
+  EXPECT_FLOAT_EQ(out[1], 0.4f) << "at the thickness";
+  EXPECT_FLOAT_EQ(out[2], 2.0f * (0.2f + 0.8f * 0.5f)) << "halfway through the band";
+  EXPECT_FLOAT_EQ(out[3], 2.0f) << "past the band: its own mass";
+  EXPECT_FLOAT_EQ(out[4], 2.0f);
+  EXPECT_EQ(out[5], 0.0f) << "pinned";
+  EXPECT_FLOAT_EQ(out[6], 0.4f) << "the nearer of the two searches";
+  support_inverse_masses(inv_mass, clearance, {}, t, 5.0f, out, 6, 7);
+  EXPECT_FLOAT_EQ(out[6], 2.0f) << "without a search before, the last one's clearance alone";
+  support_inverse_masses(inv_mass, clearance, previous, t, 1.0f, out, 0, out.size());
+  for (std::size_t i = 0; i < out.size(); ++i) EXPECT_EQ(out[i], inv_mass[i]) << "support 1 weighs own masses, " << i;
+}

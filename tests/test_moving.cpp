@@ -105,18 +105,16 @@ TEST(RisingPlane, CarriesTheSheetWithoutSinkingIn) {
   EXPECT_GT(r.substeps.back().contacts, 1000u);
 }
 
-// The library's side of a checkpoint: a new stepper given the cloth's state and the old one's
-// carry() goes on exactly as the old one does (a rising plane, placed by the clock, under `stable`,
-// whose solve projects the previous search's contacts).
-TEST(RisingPlane, AResumedStepperGoesOnToTheSameBits) {
-  const io::Scene s = scene("rising_plane", {"cloth.resolution=16", "cloth.translation=[0,-0.27,0]", "method=stable"});
+namespace {
+
+/// The library's side of a checkpoint: a new stepper given the cloth's state and the old one's
+/// carry() after frame `at` goes on exactly as the old one does.
+void expect_resumes_to_the_same_bits(const io::Scene& s, int at) {
   const ClothTopology topology = build_topology(s.cloth);
   ClothState state = make_state(s.cloth, s.mass, s.pins);
   release(state, s.initial_velocity, s.step);
   Stepper first(topology, s.solids, s.step);
-  for (int frame = 0; frame < 10; ++frame) first.frame(state);  // the plane has caught the sheet
-  const auto& found = first.contacts().vertices.state;
-  ASSERT_GT(std::count(found.begin(), found.end(), SlotState::Found), 100);
+  for (int frame = 0; frame < at; ++frame) first.frame(state);
   ClothState copy = state;
   Stepper resumed(topology, s.solids, s.step);
   resumed.resume(copy, first.carry());
@@ -126,9 +124,25 @@ TEST(RisingPlane, AResumedStepperGoesOnToTheSameBits) {
     resumed.frame(copy);
   }
   for (std::size_t i = 0; i < state.size(); ++i) {
-    ASSERT_EQ(state.x[i], copy.x[i]) << "vertex " << i;
-    ASSERT_EQ(state.v[i], copy.v[i]) << "vertex " << i;
+    ASSERT_EQ(state.x[i], copy.x[i]) << "resumed after frame " << at << ", vertex " << i;
+    ASSERT_EQ(state.v[i], copy.v[i]) << "resumed after frame " << at << ", vertex " << i;
   }
+}
+
+}  // namespace
+
+// A rising plane, placed by the clock, under `stable`, whose solve projects the previous search's
+// contacts: resumed once the plane has caught the sheet.
+TEST(RisingPlane, AResumedStepperGoesOnToTheSameBits) {
+  const io::Scene s = scene("rising_plane", {"cloth.resolution=16", "cloth.translation=[0,-0.27,0]", "method=stable"});
+  expect_resumes_to_the_same_bits(s, 10);
+}
+
+// `stable`'s hierarchy weighs the support that the last two searches found: resumed at frames of the
+// landing on the sphere, where the skirt's vertices bounce off and the two searches differ.
+TEST(Stable, AResumedStepperWeighsTheSameSupport) {
+  const io::Scene s = scene("sphere", {"cloth.resolution=16", "method=stable"});
+  for (int at = 8; at <= 40; at += 4) expect_resumes_to_the_same_bits(s, at);
 }
 
 TEST(DraggedSolid, LiftsTheSheetAtTheDragsVelocityAndStopsWithIt) {
@@ -229,6 +243,24 @@ TEST(MeshScene, StableHoldsTheSheetOutsideTheBunnyAndSpotWhereProposedSinksIn) {
     const float stable = penetration("stable"), proposed = penetration("proposed");
     EXPECT_LE(stable, 1e-4f) << mesh << ": stable " << stable << " m, proposed " << proposed << " m";
     EXPECT_GT(proposed, 1e-3f) << mesh << ": proposed " << proposed << " m (the contrast docs/contact.md states)";
+  }
+}
+
+// Issue 8 on mesh solids: where the bunny's ear tip holds a vertex of the sheet by its friction, the
+// rest of the sheet hangs from it as it falls on. Weighed by the cloth's own masses the hierarchy's
+// coarse levels dragged that vertex with the free cloth, the contact put it back, and the edges
+// round it stretched until the strain guard stopped the run at 0.36 s (an edge at 2.13 times its
+// rest length). With the solid's support in the coarse masses (StepSettings::hierarchy_support)
+// the full 32 x 32 scene passes the default guard; three drops 2 mm apart, to the end of the
+// landing. Without the support the first of them fails: the test fails with hierarchy_support=1.
+TEST(MeshScene, StableSheetHeldByTheBunnysEarStaysWithinTheStrainGuard) {
+  for (const std::string gap : {"0.3", "0.302", "0.304"}) {
+    const io::Scene s = scene("mesh", {"solids.0.file=" + (kMeshes / "stanford-bunny.obj").string(),
+                                       "solids.0.holes=fill", "method=stable", "duration=1.0", "cloth.above.gap=" + gap});
+    io::RunResult r;
+    EXPECT_NO_THROW(r = io::run_scene(s, {})) << "gap " << gap;
+    ASSERT_FALSE(r.substeps.empty()) << "gap " << gap;
+    EXPECT_GT(r.substeps.back().contacts, 20u) << "gap " << gap << ": the sheet rests on the bunny";
   }
 }
 

@@ -6,7 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <map>
+#include <string>
+#include <vector>
 
 using namespace drape;
 
@@ -192,14 +196,28 @@ TEST(Stable, HoldsTheWrappedSheetOutsideTheSphere) {
 // Where the sheet wraps the sphere the paper's response still trembles (issue 8: only a few times
 // less than the baseline); `stable` holds the vertices in the solve and damps the swinging skirt,
 // and the wrapped sheet comes to rest (docs/contact.md: 6.3e-5 m proposed, 1.2e-6 m stable).
+// Over five drops 1 mm apart, by the median: the settling of the skirt beside the sphere is chaotic,
+// and one drop's jitter_rms lies anywhere in 0.8e-6 to 9e-6 (docs/contact.md: twelve drops).
 TEST(Stable, WrappedSheetComesToRestWhereProposedTrembles) {
-  const io::RunResult& stable = run("sphere", "stable");
   const io::RunResult& proposed = run("sphere", "proposed");
-  ASSERT_TRUE(stable.metrics.jitter_rms && proposed.metrics.jitter_rms);
-  EXPECT_LT(*stable.metrics.jitter_rms, 1e-5f) << "stable " << *stable.metrics.jitter_rms << " m";
-  EXPECT_LT(*stable.metrics.jitter_rms, 0.1f * *proposed.metrics.jitter_rms)
-      << "stable " << *stable.metrics.jitter_rms << " m, proposed " << *proposed.metrics.jitter_rms << " m";
-  EXPECT_GT(stable.metrics.jitter_samples, 100000u) << "the sheet is in contact through the window";
+  ASSERT_TRUE(proposed.metrics.jitter_rms);
+  std::vector<float> jitter;
+  std::string all;
+  for (const char* at : {"cloth.translation=[0,0.35,0]", "cloth.translation=[0,0.351,0]", "cloth.translation=[0,0.352,0]",
+                         "cloth.translation=[0,0.353,0]", "cloth.translation=[0,0.354,0]"}) {
+    const io::RunResult r = io::run_scene(scene("sphere", {"method=stable", at}), {});
+    ASSERT_TRUE(r.metrics.jitter_rms) << at;
+    EXPECT_GT(r.metrics.jitter_samples, 100000u) << at << ": the sheet is in contact through the window";
+    jitter.push_back(*r.metrics.jitter_rms);
+    char shown[24];
+    std::snprintf(shown, sizeof shown, " %.3g", *r.metrics.jitter_rms);
+    all += shown;
+  }
+  std::nth_element(jitter.begin(), jitter.begin() + 2, jitter.end());
+  const float median = jitter[2];
+  EXPECT_LT(median, 1e-5f) << "stable, median of" << all << " m";
+  EXPECT_LT(median, 0.1f * *proposed.metrics.jitter_rms)
+      << "stable, median of" << all << " m; proposed " << *proposed.metrics.jitter_rms << " m";
 }
 
 // The same at a coarse resolution and for one second: quick enough for the sanitizer suite, which

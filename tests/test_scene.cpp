@@ -198,6 +198,7 @@ TEST(Defaults, AnEmptyDocumentIsTheDocumentedDefaults) {
   EXPECT_EQ(scene.step.iterations, 1);
   EXPECT_EQ(scene.step.hierarchy_levels, drape::StepSettings::kHierarchyAuto);
   EXPECT_EQ(scene.step.hierarchy_iterations, 2);
+  EXPECT_EQ(scene.step.hierarchy_support, drape::StepSettings::kSupportAuto);
   EXPECT_EQ(scene.frames, 300);
   expect_near(scene.step.gravity, Vec3(0, -9.81f, 0));
   EXPECT_EQ(scene.cloth.grid_columns, 32);
@@ -450,6 +451,8 @@ TEST_F(SceneFiles, OutOfRangeValues) {
       {"damping=fast", "damping: expected \"auto\" or a number, got string \"fast\""},
       {"damping=[1]", "damping: expected \"auto\" or a number, got array of 1 item"},
       {"hierarchy_iterations=0", "hierarchy_iterations: must be >= 1, got 0"},
+      {"hierarchy_support=0.5", "hierarchy_support: must be >= 1, got 0.5"},
+      {"hierarchy_support=heavy", "hierarchy_support: expected \"auto\" or a number, got string \"heavy\""},
   };
   const fs::path file = write_json("scene.json", small_scene());
   for (const auto& [assignment, message] : cases) {

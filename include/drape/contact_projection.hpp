@@ -24,6 +24,23 @@
 
 namespace drape {
 
+/// The inverse masses by which the hierarchy's coarse levels weigh the cloth under `stable` (its
+/// support), for the vertices [begin, end). The coarse levels solve the sheet's long-range
+/// inextensibility before its contacts, which come last in the solve; weighed by the cloth's own
+/// masses they drag the cloth that rests on a solid as readily as the free cloth, so a sheet held
+/// up by a few vertices (on a bunny's ear tip) hangs from them ever longer until the strain guard
+/// stops it. With the solid's support in the masses the free cloth moves toward the held cloth.
+/// A vertex within `thickness` of a solid (its clearance, the least of the last search's and the
+/// one's before, `previous`, where that is given) counts `support` times its mass, one
+/// kSupportBand thicknesses further out its own mass, linearly in inverse mass between; pinned
+/// vertices stay pinned. A band and the older search, not a step at the last contact: masses that
+/// follow every bounce of a vertex feed it (a period-2 bounce of 2 mm that the solve turned into a
+/// 9 mm jump through the surface, measured on the bunny; docs/contact.md).
+inline constexpr float kSupportBand = 2.0f;
+void support_inverse_masses(std::span<const float> inv_mass, std::span<const float> clearance,
+                            std::span<const float> previous, float thickness, float support, std::span<float> out,
+                            std::size_t begin, std::size_t end);
+
 /// Takes every found vertex contact to the vertex's position in p: depth and normal from the field
 /// there, or, where its normal turned too far, depth against the contact's plane moved with its
 /// solid over `elapsed` seconds (the time since the contacts were last taken; 0 for a further pass

@@ -125,6 +125,9 @@ struct ContactSet {
   std::size_t solid_count = 0;
   std::vector<float> vertex_phi;  ///< scratch of the search: phi of each vertex against the solid searched last
   std::vector<Vec3> vertex_grad;  ///< scratch: grad phi there
+  /// Per vertex: phi against the nearest solid (the least over the solids), for the `stable`
+  /// response's support weights (contact_projection.hpp).
+  std::vector<float> clearance;
   /// Per vertex: 1 when it is a corner of some contact in contact at the search (a vertex found
   /// only within the margin is not), so the response skips the others at once.
   std::vector<std::uint8_t> touched;

@@ -22,8 +22,9 @@
 // plain solver runs.
 //
 // Masses are compared with the state's at every solve and weighed again where they changed (a
-// viewer's grab pins a vertex live): a coarse particle weighs its own mass plus its children's
-// weighted masses, and is pinned where it or a child is; pinned vertices never move. Built once, with every scratch array, so a solve allocates
+// viewer's grab pins a vertex live; `stable`'s support, support_inverse_masses in
+// contact_projection.hpp, changes them at every substep): a coarse particle weighs its own mass plus
+// its children's weighted masses, and is pinned where it or a child is; pinned vertices never move. Built once, with every scratch array, so a solve allocates
 // nothing. A hierarchy whose finest level has fewer than 2,800 particles (a grid under about 105 x
 // 105) is solved on the calling thread, level by level, each colour in turn: its loops are too short
 // to share. A larger one is cut into strips of rows and the seams between them (plan() in

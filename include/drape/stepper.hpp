@@ -48,6 +48,10 @@ struct StepSettings {
   /// Rate (1/s) at which the cloth's deformation velocities decay toward its rigid motion
   /// (damping.hpp); kDampingAuto is kStableDamping for `stable` and 0 for the paper's two.
   float damping = kDampingAuto;
+  /// How many times its mass a vertex resting on a solid weighs in the hierarchy's coarse levels
+  /// (support_inverse_masses, contact_projection.hpp); 1 is its own mass. kSupportAuto is
+  /// kStableSupport for `stable` and 1 for the paper's two.
+  float hierarchy_support = kSupportAuto;
   ResponseMethod method = ResponseMethod::Proposed;
   ContactSettings contact;
   float substep_dt() const { return dt / static_cast<float>(substeps); }
@@ -55,10 +59,17 @@ struct StepSettings {
   static constexpr int kHierarchyAll = 16;  ///< more levels than any grid has (a level halves it)
   static constexpr float kDampingAuto = -1.0f;
   static constexpr float kStableDamping = 10.0f;
+  static constexpr float kSupportAuto = -1.0f;
+  static constexpr float kStableSupport = 5.0f;
   /// damping with kDampingAuto resolved for the method.
   float damping_in_use() const {
     if (damping != kDampingAuto) return damping;
     return method == ResponseMethod::Stable ? kStableDamping : 0.0f;
+  }
+  /// hierarchy_support with kSupportAuto resolved for the method.
+  float hierarchy_support_in_use() const {
+    if (hierarchy_support != kSupportAuto) return hierarchy_support;
+    return method == ResponseMethod::Stable ? kStableSupport : 1.0f;
   }
   /// hierarchy_levels with kHierarchyAuto resolved for the method.
   int hierarchy_levels_in_use() const {
@@ -77,6 +88,7 @@ void release(ClothState& state, const Vec3& v0, const StepSettings& settings);
 struct StepperCarry {
   double time = 0.0;
   float vertex_margin = 0.0f;
+  std::vector<float> previous_clearance;  ///< the search's before the last (the support's, below)
 };
 
 /// Wall time and work of the last substep, by phase (the Speed issue's split).
@@ -106,7 +118,7 @@ class Stepper {
   static constexpr std::size_t kSharedDescents = 1024;
 
   /// What the next substep takes from the last one, besides `state` (for checkpoints).
-  StepperCarry carry() const { return {time_, vertex_margin_}; }
+  StepperCarry carry() const { return {time_, vertex_margin_, previous_clearance_}; }
   /// Takes a new stepper to where the one that returned `carry` stood, its cloth at `state`: the
   /// clock and the solids' placements then, and the last search done again on state.x (the
   /// response since changed only velocities), so the next substep is the one it would have run.
@@ -152,6 +164,8 @@ class Stepper {
   std::vector<float> stretch_lambda_, bend_lambda_;
   std::vector<GroupPass> passes_;  ///< the cloth constraints' passes of one solve
   PassScratch pass_scratch_;       ///< where they project
+  std::vector<float> supported_inv_mass_;  ///< the hierarchy's inverse masses with the solids' support
+  std::vector<float> previous_clearance_;  ///< ContactSet::clearance of the search before the last
   ContactSet contacts_;
   std::vector<VertexCorrection> corrections_;
   VertexMasses damping_masses_;  ///< the damping's weights, kept while the inverse masses stay

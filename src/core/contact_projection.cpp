@@ -4,6 +4,7 @@
 
 #include "sphere_lanes.hpp"
 
+#include <algorithm>
 #include <type_traits>
 
 namespace drape {
@@ -106,6 +107,18 @@ std::size_t project_on_resting_sphere(const SphereLanes& sphere, const Solid& so
 }
 
 }  // namespace
+
+void support_inverse_masses(std::span<const float> inv_mass, std::span<const float> clearance,
+                            std::span<const float> previous, float thickness, float support, std::span<float> out,
+                            std::size_t begin, std::size_t end) {
+  const float least = 1.0f / support, band = 1.0f / (kSupportBand * thickness);
+  const bool held = previous.size() == clearance.size();
+  for (std::size_t i = begin; i != end; ++i) {
+    const float nearest = held ? std::min(clearance[i], previous[i]) : clearance[i];
+    const float u = std::clamp((nearest - thickness) * band, 0.0f, 1.0f);
+    out[i] = inv_mass[i] * (least + (1.0f - least) * u);
+  }
+}
 
 void project_vertex_contacts(std::span<Vec3> p, std::span<const Vec3> x, std::span<const float> inv_mass,
                              const std::vector<Solid>& solids, float thickness, float elapsed, float dt_s,

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <limits>
 #include <type_traits>
 
 // Flattening (every call inlined, recursively) is for optimised builds: under the sanitizers'
@@ -362,11 +363,13 @@ void parallel_elements(std::size_t count, std::size_t grain, F&& per_element, At
 
 /// phi and grad phi at every vertex: four at a time on a sphere (bit for bit shape.sample).
 template <class S>
-void sample_vertices(const S& shape, std::span<const Vec3> x, std::span<float> phi, std::span<Vec3> grad) {
+void sample_vertices(const S& shape, std::span<const Vec3> x, std::span<float> phi, std::span<Vec3> grad,
+                     std::span<float> clearance, bool first_solid) {
   parallel_chunks(0, x.size(), 512, [&](const ChunkRange& range) {
     for_each_sample(shape, x, range.begin(), range.end(), [&](std::size_t i, const SdfSample& sdf) {
       phi[i] = sdf.phi;
       grad[i] = sdf.grad;
+      clearance[i] = first_solid ? sdf.phi : std::min(clearance[i], sdf.phi);
     });
   });
 }
@@ -480,6 +483,8 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
 
   out.vertex_phi.resize(topology.vertex_count);
   out.vertex_grad.resize(topology.vertex_count);
+  out.clearance.resize(topology.vertex_count);
+  if (ns == 0) std::fill(out.clearance.begin(), out.clearance.end(), std::numeric_limits<float>::infinity());
   out.touched.assign(topology.vertex_count, 0);
   // Corners of neighbouring elements are marked by several threads: all store the same 1.
   auto touch = [&](auto&&... corners) {
@@ -494,7 +499,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
       using S = std::decay_t<decltype(shape)>;
       // Every vertex is sampled once: its own contact, the bound that culls the elements around it,
       // and the corners' field where the elements are searched by descent.
-      sample_vertices(shape, x, phi, grad);
+      sample_vertices(shape, x, phi, grad, out.clearance, s == 0);
       SlotState* vertex_state = out.vertices.state.data() + s * nv;
       Contact* vertices = out.vertices.contacts.data() + s * nv;
       parallel_elements(nv, 512, [&](std::size_t i) -> ElementResult {

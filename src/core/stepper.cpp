@@ -119,11 +119,20 @@ void Stepper::advance(ClothState& s) {
 
   // 1. Predict: v += g dt_s; p = x + v dt_s. Pinned vertices (inverse mass 0) stay where they are.
   // With damping the deformation's part of v decays first (uniform gravity commutes with it).
+  // Beside it, the masses the hierarchy weighs the cloth by, with the solids' support as the last
+  // two searches found it (none before the first).
   const float rate = settings_.damping_in_use();
   const RigidMotion rigid = rate > 0.0f ? rigid_motion(s.x, s.v, damping_masses_.of(s.inv_mass)) : RigidMotion{};
   const float kept = kept_fraction(rate, h);
+  update_hierarchy();
+  const float support = settings_.hierarchy_support_in_use();
+  const bool supported = support > 1.0f && !hierarchy_.empty() && contacts_.clearance.size() == s.size();
+  if (supported) supported_inv_mass_.resize(s.size());  // allocates in the first substep only
   parallel_chunks(0, s.size(), kVertexGrain, [&](const ChunkRange& range) {
     if (rate > 0.0f) damp(s.v, s.x, s.inv_mass, rigid, kept, range.begin(), range.end());
+    if (supported)
+      support_inverse_masses(s.inv_mass, contacts_.clearance, previous_clearance_, settings_.contact.thickness,
+                             support, supported_inv_mass_, range.begin(), range.end());
     for (std::size_t i = range.begin(); i != range.end(); ++i)
       if (s.inv_mass[i] > 0.0f) s.v[i] += h * g;
     coordinates(s.p, range) = coordinates(s.x, range) + h * coordinates(s.v, range);
@@ -135,7 +144,6 @@ void Stepper::advance(ClothState& s) {
   const bool stable = settings_.method == ResponseMethod::Stable;
   std::fill(stretch_lambda_.begin(), stretch_lambda_.end(), 0.0f);
   std::fill(bend_lambda_.begin(), bend_lambda_.end(), 0.0f);
-  update_hierarchy();
   // Without the hierarchy stretch, then bending; with it the coarse levels, bending, then the fine
   // stretch hierarchy_iterations times, so each pass ends as inextensible as the stretch can make it.
   const GroupPass stretch{topology_.stretch, settings_.stretch_compliance, stretch_lambda_},
@@ -149,7 +157,7 @@ void Stepper::advance(ClothState& s) {
     for (int k = 0; k < hierarchy_iterations_; ++k) passes_.push_back(stretch);
   }
   for (int it = 0; it < settings_.iterations; ++it) {
-    hierarchy_.solve(s.p, s.inv_mass);  // nothing without the hierarchy
+    hierarchy_.solve(s.p, supported ? std::span<const float>(supported_inv_mass_) : s.inv_mass);  // nothing without it
     project_groups(passes_, s.p, s.inv_mass, h, pass_scratch_);
     // Solved last, so the substep ends outside the solids; the solids moved over this substep once.
     if (stable)
@@ -157,7 +165,6 @@ void Stepper::advance(ClothState& s) {
                               contacts_);
   }
   stats_.constraints_s = seconds_since(t0);
-
   // 3. v = (p - x) / dt_s; x = p. Evaluated as v + (p - p_predicted) / dt_s, the same value in exact
   // arithmetic: in float32 the difference of two positions metres from the origin loses ~1e-4 m/s
   // per substep, while the constraint correction alone is small and exact when nothing corrects it.
@@ -175,6 +182,7 @@ void Stepper::advance(ClothState& s) {
   // against the solids where they are at the end of the substep.
   t0 = Clock::now();
   vertex_margin_ = stable ? speculative_margin(s) : 0.0f;
+  std::swap(previous_clearance_, contacts_.clearance);  // the search overwrites the older one
   search_contacts(s);
   stats_.search_s = seconds_since(t0);
 
@@ -201,6 +209,7 @@ void Stepper::search_contacts(const ClothState& s) {
 void Stepper::resume(const ClothState& state, const StepperCarry& carry) {
   time_ = carry.time;
   vertex_margin_ = carry.vertex_margin;
+  previous_clearance_ = carry.previous_clearance;
   place_solids();
   search_contacts(state);
 }

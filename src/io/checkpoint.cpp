@@ -14,7 +14,7 @@ namespace {
 
 constexpr char kMagic[8] = {'d', 'r', 'a', 'p', 'e', 'c', 'k', 'p'};
 /// Bumped whenever the layout changes: a checkpoint of another version is refused, never misread.
-constexpr std::uint32_t kVersion = 2;  // 2: the stepper's carry-over
+constexpr std::uint32_t kVersion = 3;  // 2: the stepper's carry-over; 3: its previous clearance
 
 class Writer {
  public:
@@ -132,6 +132,7 @@ void write_checkpoint(const fs::path& file, const Checkpoint& c) {
   w.values(c.v);
   w.value(c.stepper.time);
   w.value(c.stepper.vertex_margin);
+  w.values(c.stepper.previous_clearance);
   const MetricsRecorder::Progress& m = c.metrics;
   w.values(m.previous_x);
   w.values(m.previous_phi);
@@ -171,6 +172,7 @@ Checkpoint read_checkpoint(const fs::path& file) {
   c.v = r.values<Vec3>();
   c.stepper.time = r.value<double>();
   c.stepper.vertex_margin = r.value<float>();
+  c.stepper.previous_clearance = r.values<float>();
   MetricsRecorder::Progress& m = c.metrics;
   m.previous_x = r.values<Vec3>();
   m.previous_phi = r.values<float>();

@@ -861,6 +861,13 @@ float read_damping(const Object& root) {
                    [&](const json& v, const std::string& path) { return root.check().real(v, path, at_least(0.0)); });
 }
 
+/// "hierarchy_support": "auto" (the default: StepSettings::kStableSupport for stable, 1 for the others)
+/// or a mass ratio >= 1.
+float read_hierarchy_support(const Object& root) {
+  return read_auto(root, "hierarchy_support", StepSettings::kSupportAuto, "a number",
+                   [&](const json& v, const std::string& path) { return root.check().real(v, path, at_least(1.0)); });
+}
+
 /// Scene::frames from "frames", or from "duration" (default 3 s) in whole time steps.
 int read_frames(const Object& root, float time_step) {
   if (root.has("frames") && root.has("duration"))
@@ -999,7 +1006,7 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   const Checker check(source);
   const Object root(check, document, "");
   root.allow({"name", "description", "method", "duration", "frames", "time_step", "substeps", "iterations", "gravity",
-              "hierarchy_levels", "hierarchy_iterations", "damping", "cloth", "contact", "solids", "metrics", "output", "guards"});
+              "hierarchy_levels", "hierarchy_iterations", "hierarchy_support", "damping", "cloth", "contact", "solids", "metrics", "output", "guards"});
   Scene scene;
   scene.source = source;
   scene.base_dir = base_dir;
@@ -1012,6 +1019,7 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   scene.step.hierarchy_levels = read_hierarchy_levels(root);
   scene.step.hierarchy_iterations =
       root.integer("hierarchy_iterations", scene.step.hierarchy_iterations, at_least(1.0));
+  scene.step.hierarchy_support = read_hierarchy_support(root);
   scene.step.damping = read_damping(root);
   scene.step.gravity = root.vec3("gravity", scene.step.gravity);
   scene.frames = read_frames(root, scene.step.dt);
