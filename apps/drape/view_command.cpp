@@ -705,6 +705,17 @@ class Viewer {
     ImGui::End();
   }
 
+  static constexpr ImGuiSliderFlags kLog = ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat;
+
+  /// A setting whose "auto" value the method resolves: a checkbox for auto, a slider for a given value.
+  static void auto_setting(const char* name, const char* label, float& value, float automatic, float in_use, float least,
+                           float most) {
+    bool is_auto = value == automatic;
+    if (ImGui::Checkbox((std::string(name) + ": auto").c_str(), &is_auto)) value = is_auto ? automatic : in_use;
+    if (is_auto) ImGui::TextDisabled("%s: %.1f for this method", label, in_use);
+    else ImGui::SliderFloat(label, &value, least, most, "%.2f", kLog);
+  }
+
   void step_settings() {
     Stepper& stepper = sim_->stepper();
     StepSettings& s = stepper.settings();
@@ -713,13 +724,11 @@ class Viewer {
     ImGui::SliderInt("hierarchy levels", &s.hierarchy_levels, StepSettings::kHierarchyAuto, 8,
                      s.hierarchy_levels == StepSettings::kHierarchyAuto ? "auto" : "%d");
     ImGui::SliderInt("hierarchy iterations", &s.hierarchy_iterations, 1, 8);
-    constexpr ImGuiSliderFlags kLog = ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_NoRoundToFormat;
     ImGui::SliderFloat("stretch compliance (m/N)", &s.stretch_compliance, 0.0f, 1e-2f, "%.2e", kLog);
     ImGui::SliderFloat("bend compliance (m/N)", &s.bend_compliance, 0.0f, 1.0f, "%.2e", kLog);
-    bool automatic = s.damping == StepSettings::kDampingAuto;
-    if (ImGui::Checkbox("damping: auto", &automatic)) s.damping = automatic ? StepSettings::kDampingAuto : s.damping_in_use();
-    if (automatic) ImGui::TextDisabled("damping (1/s): %.1f for this method", s.damping_in_use());
-    else ImGui::SliderFloat("damping (1/s)", &s.damping, 0.0f, 100.0f, "%.2f", kLog);
+    auto_setting("damping", "damping (1/s)", s.damping, StepSettings::kDampingAuto, s.damping_in_use(), 0.0f, 100.0f);
+    auto_setting("hierarchy support", "hierarchy support (x mass)", s.hierarchy_support, StepSettings::kSupportAuto,
+                 s.hierarchy_support_in_use(), 1.0f, 100.0f);
     ImGui::SliderFloat("thickness (m)", &s.contact.thickness, 0.0f, 0.05f, "%.4f");
     ImGui::SliderInt("PGD iterations", &s.contact.descent_iterations, 1, 100);
     ImGui::SliderFloat3("gravity (m/s^2)", s.gravity.data(), -20.0f, 20.0f, "%.2f");
