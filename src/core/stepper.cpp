@@ -165,6 +165,7 @@ void Stepper::advance(ClothState& s) {
                               contacts_);
   }
   stats_.constraints_s = seconds_since(t0);
+
   // 3. v = (p - x) / dt_s; x = p. Evaluated as v + (p - p_predicted) / dt_s, the same value in exact
   // arithmetic: in float32 the difference of two positions metres from the origin loses ~1e-4 m/s
   // per substep, while the constraint correction alone is small and exact when nothing corrects it.
