@@ -108,13 +108,16 @@ TEST(RisingPlane, CarriesTheSheetWithoutSinkingIn) {
 namespace {
 
 /// The library's side of a checkpoint: a new stepper given the cloth's state and the old one's
-/// carry() after frame `at` goes on exactly as the old one does.
-void expect_resumes_to_the_same_bits(const io::Scene& s, int at) {
+/// carry() after frame `at` goes on exactly as the old one does. `found`: how many vertex contacts
+/// the old one had found at `at`.
+void expect_resumes_to_the_same_bits(const io::Scene& s, int at, std::ptrdiff_t& found) {
   const ClothTopology topology = build_topology(s.cloth);
   ClothState state = make_state(s.cloth, s.mass, s.pins);
   release(state, s.initial_velocity, s.step);
   Stepper first(topology, s.solids, s.step);
   for (int frame = 0; frame < at; ++frame) first.frame(state);
+  const auto& found_state = first.contacts().vertices.state;
+  found = std::count(found_state.begin(), found_state.end(), SlotState::Found);
   ClothState copy = state;
   Stepper resumed(topology, s.solids, s.step);
   resumed.resume(copy, first.carry());
@@ -135,14 +138,17 @@ void expect_resumes_to_the_same_bits(const io::Scene& s, int at) {
 // contacts: resumed once the plane has caught the sheet.
 TEST(RisingPlane, AResumedStepperGoesOnToTheSameBits) {
   const io::Scene s = scene("rising_plane", {"cloth.resolution=16", "cloth.translation=[0,-0.27,0]", "method=stable"});
-  expect_resumes_to_the_same_bits(s, 10);
+  std::ptrdiff_t found = 0;
+  expect_resumes_to_the_same_bits(s, 10, found);
+  EXPECT_GT(found, 100) << "the plane has caught the sheet";
 }
 
 // `stable`'s hierarchy weighs the support that the last two searches found: resumed at frames of the
 // landing on the sphere, where the skirt's vertices bounce off and the two searches differ.
 TEST(Stable, AResumedStepperWeighsTheSameSupport) {
   const io::Scene s = scene("sphere", {"cloth.resolution=16", "method=stable"});
-  for (int at = 8; at <= 40; at += 4) expect_resumes_to_the_same_bits(s, at);
+  std::ptrdiff_t found = 0;
+  for (int at = 8; at <= 40; at += 4) expect_resumes_to_the_same_bits(s, at, found);
 }
 
 TEST(DraggedSolid, LiftsTheSheetAtTheDragsVelocityAndStopsWithIt) {

@@ -414,8 +414,8 @@ void HierarchySolver::plan(const ClothTopology& topology) {
 
 void HierarchySolver::weigh(std::span<const float> inv_mass) {
   // 1 / 0 is infinite: a pinned vertex weighs infinitely much, and 1 / infinity = 0 pins the coarse
-  // particle it is a share of. Without branches the loops go four lanes at a time (under `stable`'s
-  // support the masses change at every solve).
+  // particle it is a share of, so neither loop needs a branch for it (under `stable`'s support the
+  // masses change at every solve).
   parallel_chunks<Split::Even>(0, inv_mass.size(), kGrain, [&](const ChunkRange& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i) mass_[i] = 1.0f / inv_mass[i];
   });
