@@ -3,6 +3,7 @@
 // way the contact did, solved against the search's plane (carried with its solid) where it does
 // not, and the vertex is pushed out to the thickness.
 #include <drape/contact_projection.hpp>
+#include <drape/stepper.hpp>
 
 #include <gtest/gtest.h>
 
@@ -190,4 +191,93 @@ TEST(Support, WeighsTheClothThatRestsOnASolidHeavier) {
   EXPECT_FLOAT_EQ(out[6], 2.0f) << "without a search before, the last one's clearance alone";
   support_inverse_masses(inv_mass, clearance, previous, t, 1.0f, out, 0, out.size());
   for (std::size_t i = 0; i < out.size(); ++i) EXPECT_EQ(out[i], inv_mass[i]) << "support 1 weighs own masses, " << i;
+}
+
+namespace {
+
+/// One horizontal triangle of circumradius 15 mm centred over the origin at height y, searched
+/// against `solid` with tips asked for (1 mm deeper than the corners, the `stable` default).
+struct TipFace {
+  ClothMesh mesh;
+  ClothTopology topology;
+  std::vector<Solid> solids;
+  ContactSettings settings;
+  ContactSet contacts;
+  TipFace(Solid solid, float y) : solids{std::move(solid)} {
+    mesh.positions = {Vec3(0.0f, y, 0.015f), Vec3(-0.013f, y, -0.0075f), Vec3(0.013f, y, -0.0075f)};
+    mesh.triangles = {{0, 2, 1}};
+    topology = build_topology(mesh);
+    settings.tip_depth = 0.001f;
+    SearchStats stats;
+    find_contacts(topology, mesh.positions, std::vector<float>(3, 1.0f), solids, settings, contacts, stats);
+  }
+  /// The face moved by `by` from where it was searched, and its tip projected once.
+  std::vector<Vec3> project(const Vec3& by, const std::vector<float>& inv_mass = std::vector<float>(3, 1.0f)) const {
+    std::vector<Vec3> p = mesh.positions;
+    for (Vec3& q : p) q += by;
+    project_tip_contacts(p, mesh.positions, topology, inv_mass, solids, settings, 0.002f, contacts);
+    return p;
+  }
+  float deepest_phi(const std::vector<Vec3>& p) const {
+    return deepest_point_on_triangle(solids[0].shape, p[0], p[1], p[2], settings).sdf.phi;
+  }
+};
+
+/// A bead 3 mm in radius at the origin, searched by descent (a rounded box, not the sphere's closed
+/// form): a tip under the triangle, which no vertex contact sees.
+Solid bead(float friction) {
+  return {"bead", Shape{RoundedBox{Vec3::Constant(0.003f), 0.003f}, {}}, friction};
+}
+
+}  // namespace
+
+TEST(TipInsideTheSolve, PushesTheFaceOffTheBeadAndHoldsItByFriction) {
+  const TipFace face(bead(0.5f), 0.004f);
+  ASSERT_EQ(face.contacts.tip_slots.size(), 1u) << "1 mm over the bead, its corners 12 mm off it";
+  for (const Vec3& x : face.mesh.positions) ASSERT_GT(face.solids[0].shape.phi(x), 0.01f);
+  // The solve took the face 1 mm into the bead and 0.5 mm on along x, less than mu times the push.
+  const Vec3 slip(0.0005f, 0.0f, 0.0f), down(0.0f, -0.002f, 0.0f);
+  const std::vector<Vec3> p = face.project(slip + down);
+  EXPECT_NEAR(face.deepest_phi(p), kThickness, 2e-4f) << "the point pushed out to the thickness";
+  Vec3 moved = Vec3::Zero();
+  for (std::size_t k = 0; k < 3; ++k) moved += (p[k] - face.mesh.positions[k]) / 3.0f;
+  EXPECT_NEAR(moved.x(), 0.0f, 2e-5f) << "static friction takes the slip back";
+  EXPECT_GT(moved.y(), 0.0f);
+  // Without friction the slip stays.
+  const TipFace smooth(bead(0.0f), 0.004f);
+  const std::vector<Vec3> q = smooth.project(slip + down);
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(q[k].x(), smooth.mesh.positions[k].x() + slip.x(), 2e-5f) << k;
+  // A pinned corner stays where the solve left it.
+  const std::vector<Vec3> pinned = face.project(down, {0.0f, 1.0f, 1.0f});
+  EXPECT_EQ(pinned[0], face.mesh.positions[0] + down);
+  EXPECT_GT(pinned[1].y(), face.mesh.positions[1].y() + down.y());
+}
+
+TEST(TipInsideTheSolve, KeepsTheFacesSideWherePulledPastAThinPartsMiddle) {
+  // A blade 4 mm thick, its ridge at y = 0.1; the face, searched 1 mm over it, pulled 3.5 mm down:
+  // 2.5 mm under the ridge, further than the blade's sides, where the field points sideways.
+  const TipFace face({"blade", Shape{Box{Vec3(0.2f, 0.1f, 0.002f)}, {}}, 0.0f}, 0.101f);
+  ASSERT_EQ(face.contacts.tip_slots.size(), 1u);
+  const Vec3 down(0.0f, -0.0035f, 0.0f);
+  const SurfacePoint inside = deepest_point_on_triangle(face.solids[0].shape, face.mesh.positions[0] + down,
+                                                        face.mesh.positions[1] + down, face.mesh.positions[2] + down,
+                                                        face.settings);
+  ASSERT_LT(std::abs(inside.sdf.grad.y()), 0.5f) << "the field there points out of the blade's side";
+  const std::vector<Vec3> p = face.project(down);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(p[k].z(), face.mesh.positions[k].z()) << "pushed along the face's normal alone, corner " << k;
+    EXPECT_GT(p[k].y(), face.mesh.positions[k].y() + down.y()) << "back up toward the side it came from";
+  }
+}
+
+TEST(TipInsideTheSolve, AutoDepthIsHalfAThicknessForStableOnly) {
+  for (ResponseMethod m : all_response_methods()) {
+    StepSettings s;
+    s.method = m;
+    s.contact.thickness = 0.004f;
+    const bool stable = m == ResponseMethod::Stable;
+    EXPECT_EQ(s.tip_depth_in_use(), stable ? 0.002f : 0.0f) << to_string(m);
+    s.tip_depth = 0.003f;
+    EXPECT_EQ(s.tip_depth_in_use(), stable ? 0.003f : 0.0f) << to_string(m) << ": the paper's two hold no tips";
+  }
 }

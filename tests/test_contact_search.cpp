@@ -347,3 +347,61 @@ TEST(FindContacts, SphereFourAtATimeGivesTheScalarBits) {
     }
   }
 }
+
+namespace {
+
+/// One horizontal triangle 3 cm across, centred over the origin at height y, searched against
+/// `solid` with tips asked for (ContactSettings::tip_depth 1 mm, the `stable` default).
+struct OneFace {
+  ClothMesh mesh;
+  ClothTopology topo;
+  ContactSettings settings;
+  ContactSet set;
+  OneFace(const Solid& solid, float y, float tip_depth = 0.001f) {
+    mesh.positions = {Vec3(0.0f, y, -0.015f), Vec3(-0.015f, y, 0.015f), Vec3(0.015f, y, 0.015f)};
+    mesh.triangles = {{0, 1, 2}};
+    topo = build_topology(mesh);
+    settings.tip_depth = tip_depth;
+    SearchStats stats;
+    find_contacts(topo, mesh.positions, std::vector<float>(3, 1.0f), {solid}, settings, set, stats);
+  }
+};
+
+/// A blade 4 mm thick along x, its ridge at y = 0.1: sharper than the triangle, which spans it.
+Solid blade() { return {"blade", Shape{Box{Vec3(0.2f, 0.1f, 0.002f)}, {}}, 0.0f}; }
+
+}  // namespace
+
+TEST(FindContacts, AFaceOverARidgeBetweenItsCornersIsATip) {
+  const OneFace face(blade(), 0.101f);
+  ASSERT_NE(face.set.faces.active(0), nullptr) << "1 mm above the ridge: within the thickness";
+  ASSERT_EQ(face.set.tip_slots, std::vector<std::size_t>{0});
+  const Contact& tip = face.set.tips.contacts[0];
+  EXPECT_NEAR(tip.depth, 0.001f, 1e-5f) << "thickness - phi at the face's deepest point";
+  EXPECT_TRUE(tip.normal.isApprox(Vec3::UnitY(), 1e-5f)) << tip.normal.transpose();
+  EXPECT_NEAR(tip.point.y(), 0.101f, 1e-6f);
+  EXPECT_LE(std::abs(tip.point.z()), 0.002f) << "over the ridge";
+  // The corners, 13 mm from the blade, count as near it as the tip holds them.
+  for (Index i = 0; i < 3; ++i) {
+    EXPECT_GT(face.set.vertex_phi[i], 0.012f);
+    EXPECT_NEAR(face.set.clearance[i], 0.001f, 1e-5f) << "corner " << i;
+  }
+  // Found out to a thickness past the contact band: 3.5 mm above the ridge, not in contact.
+  const OneFace above(blade(), 0.1035f);
+  EXPECT_EQ(above.set.faces.active(0), nullptr);
+  EXPECT_EQ(above.set.tip_slots, std::vector<std::size_t>{0});
+  EXPECT_TRUE(OneFace(blade(), 0.1045f).set.tip_slots.empty()) << "4.5 mm above: beyond the tip band";
+}
+
+TEST(FindContacts, NoTipWhereTheFieldIsLinearOverTheFaceOrTipsAreOff) {
+  const Solid table{"table", Shape{Box{Vec3(0.2f, 0.1f, 0.2f)}, {}}, 0.0f};
+  const OneFace flat(table, 0.101f);
+  ASSERT_NE(flat.set.faces.active(0), nullptr) << "in contact all over";
+  EXPECT_TRUE(flat.set.tip_slots.empty()) << "no deeper than its corners";
+  EXPECT_NEAR(flat.set.clearance[0], 0.001f, 1e-6f);
+  const OneFace off(blade(), 0.101f, 0.0f);
+  EXPECT_NE(off.set.faces.active(0), nullptr);
+  EXPECT_TRUE(off.set.tip_slots.empty());
+  EXPECT_EQ(off.set.tips.size(), 0u) << "no slots when tips are not asked for";
+  EXPECT_GT(off.set.clearance[0], 0.012f) << "the corners' own phi";
+}

@@ -110,7 +110,7 @@ namespace {
 /// The library's side of a checkpoint: a new stepper given the cloth's state and the old one's
 /// carry() after frame `at` goes on exactly as the old one does. `found`: how many vertex contacts
 /// the old one had found at `at`.
-void expect_resumes_to_the_same_bits(const io::Scene& s, int at, std::ptrdiff_t& found) {
+void expect_resumes_to_the_same_bits(const io::Scene& s, int at, std::ptrdiff_t& found, std::size_t* tips = nullptr) {
   const ClothTopology topology = build_topology(s.cloth);
   ClothState state = make_state(s.cloth, s.mass, s.pins);
   release(state, s.initial_velocity, s.step);
@@ -118,6 +118,7 @@ void expect_resumes_to_the_same_bits(const io::Scene& s, int at, std::ptrdiff_t&
   for (int frame = 0; frame < at; ++frame) first.frame(state);
   const auto& found_state = first.contacts().vertices.state;
   found = std::count(found_state.begin(), found_state.end(), SlotState::Found);
+  if (tips) *tips = first.contacts().tip_slots.size();
   ClothState copy = state;
   Stepper resumed(topology, s.solids, s.step);
   resumed.resume(copy, first.carry());
@@ -149,6 +150,19 @@ TEST(Stable, AResumedStepperWeighsTheSameSupport) {
   const io::Scene s = scene("sphere", {"cloth.resolution=16", "method=stable"});
   std::ptrdiff_t found = 0;
   for (int at = 8; at <= 40; at += 4) expect_resumes_to_the_same_bits(s, at, found);
+}
+
+// The tips `stable` holds inside the solve come from the last search, which a resume runs again:
+// resumed at frames of the bunny's landing, where its ears are tips under the sheet.
+TEST(Stable, AResumedStepperHoldsTheSameTips) {
+  const io::Scene s = scene("mesh", {"solids.0.file=" + (kMeshes / "stanford-bunny.obj").string(),
+                                     "solids.0.holes=fill", "method=stable", "cloth.resolution=16"});
+  std::ptrdiff_t found = 0;
+  for (int at : {26, 30, 40}) {
+    std::size_t tips = 0;
+    expect_resumes_to_the_same_bits(s, at, found, &tips);
+    EXPECT_GT(tips, 0u) << "frame " << at << ": the ears under the sheet";
+  }
 }
 
 TEST(DraggedSolid, LiftsTheSheetAtTheDragsVelocityAndStopsWithIt) {
@@ -267,6 +281,30 @@ TEST(MeshScene, StableSheetHeldByTheBunnysEarStaysWithinTheStrainGuard) {
     EXPECT_NO_THROW(r = io::run_scene(s, {})) << "gap " << gap;
     ASSERT_FALSE(r.substeps.empty()) << "gap " << gap;
     EXPECT_GT(r.substeps.back().contacts, 20u) << "gap " << gap << ": the sheet rests on the bunny";
+  }
+}
+
+// Issue 8 at N = 64 on the bunny: its ears, sharper than the sheet's 16 mm triangles, poke between
+// the vertices, where only the faces see them, and the faces' contacts answered once per collision
+// step let them through at the landing (the sheet falls 4.9 mm per substep, the thickness is 2 mm):
+// the edges across an ear stretched past twice their length and the strain guard stopped the run
+// at 0.38 s. `stable` holds such faces (tips) off the solid inside the solve: the landing passes
+// the default guard, and with tips off (tip_depth 0) the same scene still trips it.
+TEST(MeshScene, StableTipsKeepTheBunnysEarsUnderTheFinerSheet) {
+  auto landing = [](const char* tip_depth) {
+    return scene("mesh", {"solids.0.file=" + (kMeshes / "stanford-bunny.obj").string(), "solids.0.holes=fill",
+                          "method=stable", "cloth.resolution=64", "duration=0.5", std::string("tip_depth=") + tip_depth});
+  };
+  io::RunResult r;
+  EXPECT_NO_THROW(r = io::run_scene(landing("auto"), {}));
+  ASSERT_EQ(r.frames, 50);
+  EXPECT_GT(r.substeps.back().contacts, 100u) << "the sheet rests on the bunny";
+  EXPECT_NEAR(r.summary["tip_depth"].get<double>(), 0.001, 1e-9) << "half the 2 mm thickness, recorded";
+  try {
+    io::run_scene(landing("0"), {});
+    ADD_FAILURE() << "without tips the strain guard should stop the landing";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("stretch error keeps growing"), std::string::npos) << e.what();
   }
 }
 

@@ -199,6 +199,7 @@ TEST(Defaults, AnEmptyDocumentIsTheDocumentedDefaults) {
   EXPECT_EQ(scene.step.hierarchy_levels, drape::StepSettings::kHierarchyAuto);
   EXPECT_EQ(scene.step.hierarchy_iterations, 2);
   EXPECT_EQ(scene.step.hierarchy_support, drape::StepSettings::kSupportAuto);
+  EXPECT_EQ(scene.step.tip_depth, drape::StepSettings::kTipDepthAuto);
   EXPECT_EQ(scene.frames, 300);
   expect_near(scene.step.gravity, Vec3(0, -9.81f, 0));
   EXPECT_EQ(scene.cloth.grid_columns, 32);
@@ -453,6 +454,8 @@ TEST_F(SceneFiles, OutOfRangeValues) {
       {"hierarchy_iterations=0", "hierarchy_iterations: must be >= 1, got 0"},
       {"hierarchy_support=0.5", "hierarchy_support: must be >= 1, got 0.5"},
       {"hierarchy_support=heavy", "hierarchy_support: expected \"auto\" or a number, got string \"heavy\""},
+      {"tip_depth=-0.001", "tip_depth: must be >= 0, got -0.001"},
+      {"tip_depth=sharp", "tip_depth: expected \"auto\" or a number, got string \"sharp\""},
   };
   const fs::path file = write_json("scene.json", small_scene());
   for (const auto& [assignment, message] : cases) {

@@ -709,11 +709,17 @@ class Viewer {
 
   /// A setting whose "auto" value the method resolves: a checkbox for auto, a slider for a given value.
   static void auto_setting(const char* name, const char* label, float& value, float automatic, float in_use, float least,
-                           float most) {
+                           float most, const char* format = "%.2f") {
     bool is_auto = value == automatic;
     if (ImGui::Checkbox((std::string(name) + ": auto").c_str(), &is_auto)) value = is_auto ? automatic : in_use;
-    if (is_auto) ImGui::TextDisabled("%s: %.1f for this method", label, in_use);
-    else ImGui::SliderFloat(label, &value, least, most, "%.2f", kLog);
+    if (is_auto) {  // the method's value, shown where the slider would be and greyed
+      float shown = in_use;
+      ImGui::BeginDisabled();
+      ImGui::SliderFloat(label, &shown, least, most, format, kLog);
+      ImGui::EndDisabled();
+    } else {
+      ImGui::SliderFloat(label, &value, least, most, format, kLog);
+    }
   }
 
   void step_settings() {
@@ -729,6 +735,8 @@ class Viewer {
     auto_setting("damping", "damping (1/s)", s.damping, StepSettings::kDampingAuto, s.damping_in_use(), 0.0f, 100.0f);
     auto_setting("hierarchy support", "hierarchy support (x mass)", s.hierarchy_support, StepSettings::kSupportAuto,
                  s.hierarchy_support_in_use(), 1.0f, 100.0f);
+    auto_setting("tip depth", "tip depth (m)", s.tip_depth, StepSettings::kTipDepthAuto, s.tip_depth_in_use(), 0.0f,
+                 0.01f, "%.4f");
     ImGui::SliderFloat("thickness (m)", &s.contact.thickness, 0.0f, 0.05f, "%.4f");
     ImGui::SliderInt("PGD iterations", &s.contact.descent_iterations, 1, 100);
     ImGui::SliderFloat3("gravity (m/s^2)", s.gravity.data(), -20.0f, 20.0f, "%.2f");

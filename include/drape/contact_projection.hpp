@@ -12,12 +12,17 @@
 // wherever the point crosses the medial axis of a thin part (a level set's bunny ear) and pushes the
 // cloth through to the other side.
 //
-// Only vertices, not the faces and edges of the collision step: a face's or an edge's contact keeps
-// the barycentric point of the search, found on the positions before the solve moved them, and
-// pushes its corners by how far that point is from the vertex. On a sphere's top that point jumps
-// between the corners from one substep to the next and the push with it (a period-2 oscillation of
-// 0.25 mm per substep at N = 64). Faces and edges keep the velocity response of step 4, as in
-// `proposed` (docs/contact.md has the measurements).
+// Vertices, and of the faces only the tips, not every face and edge of the collision step: a face's
+// or an edge's contact kept the barycentric point of the search, found on the positions before the
+// solve moved them, and pushed its corners by how far that point is from the vertex. On a sphere's
+// top that point jumps between the corners from one substep to the next and the push with it (a
+// period-2 oscillation of 0.25 mm per substep at N = 64). But a solid's tip, sharper than the
+// triangles, pokes between the vertices where no vertex contact sees it, and a face answered at
+// velocity level once per collision step lets it through the sheet (a bunny's ears). So the faces
+// whose deepest point lies well below their corners' field (ContactSettings::tip_depth) are held
+// inside the solve too, each searched again on p from where the search left it. The other faces
+// and the edges keep the velocity response of step 4, as in `proposed` (docs/contact.md has the
+// measurements).
 #include <drape/contact_response.hpp>
 
 #include <span>
@@ -40,6 +45,20 @@ inline constexpr float kSupportBand = 2.0f;
 void support_inverse_masses(std::span<const float> inv_mass, std::span<const float> clearance,
                             std::span<const float> previous, float thickness, float support, std::span<float> out,
                             std::size_t begin, std::size_t end);
+
+/// Holds the cloth's faces off the solids' tips that the last search listed (ContactSet::tips; a
+/// part of the solid sharper than the triangles, which pokes between the vertices where the vertex
+/// contacts cannot see it): each tip's face is searched again on p, and where its deepest point
+/// lies within the thickness, that point is moved out by its depth along the field's normal by
+/// the PBD projection over the corners (corner_pushes), with position-level Coulomb friction on
+/// the point as for the vertices (its slip over the substep of dt_s, relative to the solid's
+/// surface). Where the normal there has turned more than 25 degrees from the
+/// search's, the point has crossed the medial axis of a thin part (an ear), and the face's own
+/// normal, turned to the search's side, takes its place. Serial: a few hundred faces at most,
+/// whose corners neighbouring tips share.
+void project_tip_contacts(std::span<Vec3> p, std::span<const Vec3> x, const ClothTopology& topology,
+                          std::span<const float> inv_mass, const std::vector<Solid>& solids,
+                          const ContactSettings& settings, float dt_s, const ContactSet& contacts);
 
 /// Takes every found vertex contact to the vertex's position in p: depth and normal from the field
 /// there, or, where its normal turned too far, depth against the contact's plane moved with its

@@ -17,6 +17,7 @@
 #include <drape/cloth.hpp>
 #include <drape/sdf.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <span>
@@ -37,6 +38,15 @@ struct ContactSettings {
   /// `stable` response re-evaluates them on the predicted positions inside the constraint solve.
   /// Faces and edges are found only where they are in contact.
   float vertex_margin = 0.0f;
+  /// Tips (the `stable` response; 0 lists none): where the field is searched by descent, a face
+  /// whose deepest point lies more than tip_depth deeper than its corners' field interpolated
+  /// there (a part of the solid sharper than the cloth's triangles, poking between the vertices
+  /// where only the face sees it), within the tip band, is also listed in ContactSet::tips.
+  float tip_depth = 0.0f;
+  /// The band tips are listed in: thickness + max(vertex_margin, thickness). A thickness past the
+  /// contact at least, so a face that the solve left at the thickness stays listed at rest (in a
+  /// band of the margin alone the bunny's 12 drops trembled 1.3 times as much).
+  float tip_band() const { return thickness + std::max(vertex_margin, thickness); }
 };
 
 /// A point of a triangle (or segment) with its barycentric weights and the field there.
@@ -60,6 +70,10 @@ SurfacePoint deepest_point_on_segment(const Shape& shape, const Vec3& a, const V
 /// The projected gradient descent alone, whatever the shape (to test it against the closed forms).
 SurfacePoint descend_on_triangle(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
                                  const ContactSettings& settings);
+/// The descent from the point of barycentric weights `start` alone: a face searched again after a
+/// small move (a tip inside the solve) takes a step or two from where the last search left it.
+SurfacePoint descend_on_triangle_from(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
+                                      const Vec3& start, const ContactSettings& settings);
 
 /// A corner's push where it takes none (a pinned corner, or no corner of the element free to move).
 inline constexpr float kNoPush = -1.0f;
@@ -131,6 +145,13 @@ struct ContactSet {
   /// Per vertex: 1 when it is a corner of some contact in contact at the search (a vertex found
   /// only within the margin is not), so the response skips the others at once.
   std::vector<std::uint8_t> touched;
+  /// Per face and solid (slots as `faces`; empty when no tips are asked for): the tips found
+  /// (ContactSettings::tip_depth), Contact::normal the field's gradient at the face's deepest
+  /// point (the side the face must stay on), Contact::depth thickness - phi there and
+  /// Contact::point the point. The corners of a tip count as that close to the solid in
+  /// `clearance`: the tip holds them up as a contact holds a vertex.
+  ContactSlots tips;
+  std::vector<std::size_t> tip_slots;  ///< the slots of `tips` found, in order
 };
 
 struct SearchStats {

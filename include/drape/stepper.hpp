@@ -7,10 +7,11 @@
 //   4. collision handling                       contact search on x, response on v
 // Moving solids are placed at the substep's end time before step 4, where x now is.
 //
-// The `stable` response adds, inside step 2 after the cloth constraints, the vertex contacts found
-// by the previous substep's search (within a speculative margin) projected on p with position-level
-// friction, so the substep ends with the vertices outside the solids. Step 4 then runs as for
-// `proposed`: it catches whatever the margin missed, and the faces and edges.
+// The `stable` response adds, inside step 2 after the cloth constraints, the faces the previous
+// substep's search found over a tip of a solid (a part sharper than the triangles, between their
+// vertices), then the vertex contacts it found within a speculative margin, both projected on p with
+// position-level friction, so the substep ends with the cloth outside the solids. Step 4 then runs
+// as for `proposed`: it catches whatever the margin missed, and the other faces and the edges.
 //
 // The hierarchy (hierarchy.hpp, on by default for `stable`) starts each pass with the coarse
 // levels of the stretch constraints, coarsest first, then projects the bending before the fine
@@ -52,6 +53,11 @@ struct StepSettings {
   /// (support_inverse_masses, contact_projection.hpp); 1 is its own mass. kSupportAuto is
   /// kStableSupport for `stable` and 1 for the paper's two.
   float hierarchy_support = kSupportAuto;
+  /// How much deeper (m) than its corners' field interpolated there a face's deepest point must lie
+  /// for `stable` to hold the face off the solid inside the solve: a tip of the solid, sharper than
+  /// the triangles (project_tip_contacts, contact_projection.hpp); 0 holds none. kTipDepthAuto is
+  /// kStableTipDepth thicknesses. The paper's two responses hold no tips whatever this says.
+  float tip_depth = kTipDepthAuto;
   ResponseMethod method = ResponseMethod::Proposed;
   ContactSettings contact;
   float substep_dt() const { return dt / static_cast<float>(substeps); }
@@ -61,6 +67,8 @@ struct StepSettings {
   static constexpr float kStableDamping = 10.0f;
   static constexpr float kSupportAuto = -1.0f;
   static constexpr float kStableSupport = 5.0f;
+  static constexpr float kTipDepthAuto = -1.0f;
+  static constexpr float kStableTipDepth = 0.5f;  ///< in contact thicknesses
   /// damping with kDampingAuto resolved for the method.
   float damping_in_use() const {
     if (damping != kDampingAuto) return damping;
@@ -70,6 +78,11 @@ struct StepSettings {
   float hierarchy_support_in_use() const {
     if (hierarchy_support != kSupportAuto) return hierarchy_support;
     return method == ResponseMethod::Stable ? kStableSupport : 1.0f;
+  }
+  /// tip_depth with kTipDepthAuto resolved for the method (0 for the paper's two).
+  float tip_depth_in_use() const {
+    if (method != ResponseMethod::Stable) return 0.0f;
+    return tip_depth == kTipDepthAuto ? kStableTipDepth * contact.thickness : tip_depth;
   }
   /// hierarchy_levels with kHierarchyAuto resolved for the method.
   int hierarchy_levels_in_use() const {

@@ -5,6 +5,7 @@
 #include "sphere_lanes.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <type_traits>
 
 namespace drape {
@@ -117,6 +118,46 @@ void support_inverse_masses(std::span<const float> inv_mass, std::span<const flo
     const float nearest = held ? std::min(clearance[i], previous[i]) : clearance[i];
     const float u = std::clamp((nearest - thickness) * band, 0.0f, 1.0f);
     out[i] = inv_mass[i] * (least + (1.0f - least) * u);
+  }
+}
+
+void project_tip_contacts(std::span<Vec3> p, std::span<const Vec3> x, const ClothTopology& topology,
+                          std::span<const float> inv_mass, const std::vector<Solid>& solids,
+                          const ContactSettings& settings, float dt_s, const ContactSet& contacts) {
+  const std::size_t nf = topology.triangles.size();
+  for (const std::size_t slot : contacts.tip_slots) {
+    const Contact& tip = contacts.tips.contacts[slot];
+    const Triangle& t = topology.triangles[slot % nf];
+    // phi is 1-Lipschitz and no point of the face moved further than its corners since the search:
+    // a face that was further than that beyond the thickness is still beyond it.
+    const float moved_most = std::sqrt(std::max({(p[t[0]] - x[t[0]]).squaredNorm(), (p[t[1]] - x[t[1]]).squaredNorm(),
+                                                 (p[t[2]] - x[t[2]]).squaredNorm()}));
+    if (tip.depth + moved_most < 0.0f) continue;
+    const Solid& solid = solids[slot / nf];
+    // From the search's deepest point: the face has moved little since (x is where it searched).
+    Vec3 start;
+    closest_point_on_triangle(tip.point, x[t[0]], x[t[1]], x[t[2]], start);
+    const SurfacePoint deepest = descend_on_triangle_from(solid.shape, p[t[0]], p[t[1]], p[t[2]], start, settings);
+    const float depth = settings.thickness - deepest.sdf.phi;
+    if (depth <= 0.0f) continue;
+    Vec3 normal = deepest.sdf.grad;
+    if (normal.dot(tip.normal) < kSameFacing) {
+      normal = (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]);
+      if (!(normal.squaredNorm() > 0.0f)) continue;
+      normal.normalize();
+      if (normal.dot(tip.normal) < 0.0f) normal = -normal;
+    }
+    Vec3 correction = depth * normal;
+    const Vec3& w = deepest.bary;
+    Vec3 moved = deepest.point + correction - (w[0] * x[t[0]] + w[1] * x[t[1]] + w[2] * x[t[2]]);
+    if (!solid.velocity.at_rest()) moved -= dt_s * solid.surface_velocity(deepest.point);
+    const Vec3 tangential = moved - moved.dot(normal) * normal;
+    const float slip = tangential.norm(), limit = solid.friction * depth;
+    correction -= slip <= limit ? tangential : Vec3(tangential * (limit / slip));
+    // The point's correction shared over the corners as the PBD projection shares a push.
+    const Vec3 share = corner_pushes(1.0f, w, std::array<float, 3>{inv_mass[t[0]], inv_mass[t[1]], inv_mass[t[2]]});
+    for (std::size_t k = 0; k < 3; ++k)
+      if (share[static_cast<int>(k)] > 0.0f) p[t[k]] += share[static_cast<int>(k)] * correction;
   }
 }
 

@@ -166,19 +166,28 @@ Vec3 shortest_in_hull(std::span<const Vec3> g) {
 }
 
 /// Projected gradient descent x <- P(x - step grad phi(x)) with a backtracking line search; phi never increases.
-/// Starts from the deepest of the corners and the centroid, so it is never worse than a vertex test.
+/// Starts from the deepest of the corners and the centroid, so it is never worse than a vertex test,
+/// or, given `start` (barycentric weights), from that point alone.
 /// corner_sample(k) is the field at corner k (the search has it from its vertex pass).
 /// Flattened: everything it calls within this file inlined. GCC left Eigen's small vector
 /// expressions (the line search's steps, the projections' sums) as calls, each result through the
 /// stack: the bunny's search at N = 32 took 1.25 times as long.
 template <class S, class E, class CornerSample>
 [[gnu::noinline, DRAPE_FLATTEN]] SurfacePoint descend(const S& shape, const E& element,
-                                                     const ContactSettings& settings, CornerSample&& corner_sample) {
-  SurfacePoint best{element.centroid(), Vec3::Constant(1.0f / E::corners), shape.sample(element.centroid()), 0};
-  if constexpr (E::corners == 2) best.bary.z() = 0.0f;
-  for (int k = 0; k < E::corners; ++k) {
-    const SdfSample s = corner_sample(k);
-    if (s.phi < best.sdf.phi) best = {element.corner(k), corner_weights(k), s, 0};
+                                                     const ContactSettings& settings, CornerSample&& corner_sample,
+                                                     const Vec3* start = nullptr) {
+  SurfacePoint best;
+  if (start) {
+    const Vec3 point = (*start)[0] * element.corner(0) + (*start)[1] * element.corner(1) +
+                       (E::corners == 3 ? (*start)[2] : 0.0f) * element.corner(E::corners - 1);
+    best = {point, *start, shape.sample(point), 0};
+  } else {
+    best = {element.centroid(), Vec3::Constant(1.0f / E::corners), shape.sample(element.centroid()), 0};
+    if constexpr (E::corners == 2) best.bary.z() = 0.0f;
+    for (int k = 0; k < E::corners; ++k) {
+      const SdfSample s = corner_sample(k);
+      if (s.phi < best.sdf.phi) best = {element.corner(k), corner_weights(k), s, 0};
+    }
   }
   // Line search over the steps alpha, alpha/4, alpha/16, ... along -direction (alpha capped as
   // below): shorten while that lowers phi, then keep the best. Taking the first step that merely
@@ -469,6 +478,14 @@ SurfacePoint descend_on_triangle(const Shape& shape, const Vec3& a, const Vec3& 
   });
 }
 
+SurfacePoint descend_on_triangle_from(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
+                                      const Vec3& start, const ContactSettings& settings) {
+  return shape.visit([&](const auto& typed) {
+    const TriangleElement element{a, b, c};
+    return descend(typed, element, settings, sampled_corners(typed, element), &start);
+  });
+}
+
 void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::span<const float> inv_mass,
                    const std::vector<Solid>& solids, const ContactSettings& settings, ContactSet& out,
                    SearchStats& stats) {
@@ -480,6 +497,8 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
   out.faces.resize(nf * ns);
   out.edges.resize(ne * ns);
   out.vertices.resize(nv * ns);
+  out.tips.resize(settings.tip_depth > 0.0f ? nf * ns : 0);
+  std::fill(out.tips.state.begin(), out.tips.state.end(), SlotState::Culled);
 
   out.vertex_phi.resize(topology.vertex_count);
   out.vertex_grad.resize(topology.vertex_count);
@@ -557,12 +576,31 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
       // Elements searched by descent take a microsecond or so each, unevenly (those near the
       // solid): shorter chunks, so that the threads finish together on a small cloth too.
       const std::size_t grain = by_descent ? 64 : 512, searched_before = totals.searched;
+      // With tips, the faces are searched out to the tip band, and listed in contact within the
+      // thickness as without.
+      const bool with_tips = by_descent && settings.tip_depth > 0.0f;
+      const float face_band = with_tips ? settings.tip_band() : settings.thickness;
+      SlotState* tip_state = out.tips.state.data() + s * nf;
+      Contact* tips = out.tips.contacts.data() + s * nf;
       parallel_elements(nf, grain, [&](std::size_t f) {
         const Triangle& t = topology.triangles[f];
-        const ElementResult r = search_element(shape, face_of(t), face_beyond(f), settings, corner_of(t),
-                                               corner_masses(inv_mass, t), faces[f]);
+        const TriangleElement element = face_of(t);
+        if (element.beyond(face_band, phi[t[0]], phi[t[1]], phi[t[2]])) {
+          face_state[f] = SlotState::Culled;
+          return ElementResult{SlotState::Culled};
+        }
+        const SurfacePoint point = deepest(shape, element, settings, corner_of(t));
+        const ElementResult r = settle(point, settings.thickness, corner_masses(inv_mass, t), faces[f]);
         face_state[f] = r.state;
         if (r.state == SlotState::Found) touch_face(t);
+        if (with_tips) {
+          const Vec3& w = point.bary;
+          const float interpolated = w[0] * phi[t[0]] + w[1] * phi[t[1]] + w[2] * phi[t[2]];
+          if (point.sdf.phi < face_band && point.sdf.phi + settings.tip_depth < interpolated) {
+            tip_state[f] = SlotState::Found;
+            tips[f] = Contact{Vec3::Constant(kNoPush), point.sdf.grad, settings.thickness - point.sdf.phi, point.point};
+          }
+        }
         return r;
       }, totals);
       parallel_elements(ne, grain, [&](std::size_t e) {
@@ -575,6 +613,13 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
       }, totals);
       if (by_descent) totals.descended += totals.searched - searched_before;
     });
+  }
+  out.tip_slots.clear();  // keeps its capacity
+  for (std::size_t slot = 0; slot < out.tips.size(); ++slot) {
+    if (!out.tips.found(slot)) continue;
+    out.tip_slots.push_back(slot);
+    const float phi_tip = settings.thickness - out.tips.contacts[slot].depth;
+    for (const Index corner : topology.triangles[slot % nf]) out.clearance[corner] = std::min(out.clearance[corner], phi_tip);
   }
   stats.elements = (nf + ne + nv) * ns;
   stats.culled = totals.culled;

@@ -160,9 +160,12 @@ void Stepper::advance(ClothState& s) {
     hierarchy_.solve(s.p, supported ? std::span<const float>(supported_inv_mass_) : s.inv_mass);  // nothing without it
     project_groups(passes_, s.p, s.inv_mass, h, pass_scratch_);
     // Solved last, so the substep ends outside the solids; the solids moved over this substep once.
-    if (stable)
+    // The tips first: their pushes move faces' corners, which the vertices' contacts then take.
+    if (stable) {
+      project_tip_contacts(s.p, s.x, topology_, s.inv_mass, solids_, settings_.contact, h, contacts_);
       project_vertex_contacts(s.p, s.x, s.inv_mass, solids_, settings_.contact.thickness, it == 0 ? h : 0.0f, h,
                               contacts_);
+    }
   }
   stats_.constraints_s = seconds_since(t0);
 
@@ -196,6 +199,7 @@ void Stepper::advance(ClothState& s) {
 void Stepper::search_contacts(const ClothState& s) {
   ContactSettings search = settings_.contact;
   search.vertex_margin = vertex_margin_;
+  search.tip_depth = settings_.tip_depth_in_use();
   auto find = [&] { find_contacts(topology_, s.x, s.inv_mass, solids_, search, contacts_, stats_.search); };
   // A small cloth's substep runs on this thread alone (substep()), but where the last search
   // descended on many elements (a microsecond or so each), the next is shared by every thread

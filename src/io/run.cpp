@@ -328,6 +328,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpo
       {"iterations", scene.step.iterations},
       {"hierarchy_levels", stepper.hierarchy().levels.size()},
       {"hierarchy_support", decimal(scene.step.hierarchy_support_in_use())},
+      {"tip_depth", decimal(scene.step.tip_depth_in_use())},
       {"damping", decimal(scene.step.damping_in_use())},
       {"threads", result.threads},
       {"frames", result.frames},

@@ -868,6 +868,13 @@ float read_hierarchy_support(const Object& root) {
                    [&](const json& v, const std::string& path) { return root.check().real(v, path, at_least(1.0)); });
 }
 
+/// "tip_depth": "auto" (the default: StepSettings::kStableTipDepth thicknesses for stable) or a
+/// length >= 0 in m (0 holds no tips).
+float read_tip_depth(const Object& root) {
+  return read_auto(root, "tip_depth", StepSettings::kTipDepthAuto, "a number",
+                   [&](const json& v, const std::string& path) { return root.check().real(v, path, at_least(0.0)); });
+}
+
 /// Scene::frames from "frames", or from "duration" (default 3 s) in whole time steps.
 int read_frames(const Object& root, float time_step) {
   if (root.has("frames") && root.has("duration"))
@@ -1006,7 +1013,7 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   const Checker check(source);
   const Object root(check, document, "");
   root.allow({"name", "description", "method", "duration", "frames", "time_step", "substeps", "iterations", "gravity",
-              "hierarchy_levels", "hierarchy_iterations", "hierarchy_support", "damping", "cloth", "contact", "solids", "metrics", "output", "guards"});
+              "hierarchy_levels", "hierarchy_iterations", "hierarchy_support", "tip_depth", "damping", "cloth", "contact", "solids", "metrics", "output", "guards"});
   Scene scene;
   scene.source = source;
   scene.base_dir = base_dir;
@@ -1020,6 +1027,7 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   scene.step.hierarchy_iterations =
       root.integer("hierarchy_iterations", scene.step.hierarchy_iterations, at_least(1.0));
   scene.step.hierarchy_support = read_hierarchy_support(root);
+  scene.step.tip_depth = read_tip_depth(root);
   scene.step.damping = read_damping(root);
   scene.step.gravity = root.vec3("gravity", scene.step.gravity);
   scene.frames = read_frames(root, scene.step.dt);
