@@ -166,7 +166,7 @@ void add_run_command(CLI::App& app, int& exit_code) {
   scene_options.push_back(
       run->add_option("--method,-m", args->method,
                       "Contact response: baseline (v = v + v_c), proposed (v = v_t + v_c) or stable (proposed plus "
-                      "the vertices' contacts inside the solve and damping)")
+                      "the vertices' and tips' contacts inside the solve and damping)")
           ->check(CLI::IsMember(methods)));
   scene_options.push_back(run->add_option("--out,-o", args->out_dir, "Output directory (default: out/<scene name>)"));
   auto* frames = run->add_option("--frames", args->frames, "Frames to simulate (overrides the scene's duration)")

@@ -5,9 +5,9 @@
 // velocity correction v_c = dp / dt_s, and applied by one of the responses:
 //   Baseline : v = v + v_c                      (the previous method; trembles at rest)
 //   Proposed : v = v_t + v_c                    (normal velocity removed whenever in contact)
-//   Stable   : Proposed, plus the vertices' contacts projected on positions inside the constraint
-//              solve and the deformation damped (drape's extension: contact_projection.hpp,
-//              damping.hpp, docs/contact.md)
+//   Stable   : Proposed, plus the vertices' contacts and the faces over a solid's tips projected on
+//              positions inside the constraint solve and the deformation damped (drape's
+//              extension: contact_projection.hpp, damping.hpp, docs/contact.md)
 // All apply Coulomb friction to the tangential velocity, bounded by mu |v_c| per substep, so
 // baseline and proposed differ only in how they treat the normal velocity. Against a moving solid,
 // v is taken relative to the solid's surface velocity u (v - u is split and damped, then u is added
