@@ -36,7 +36,7 @@ struct ContactSettings {
   bool closed_form = true;       ///< use the closed-form deepest point where the solid has one
   /// Vertices with phi < thickness + vertex_margin are reported too (as found, not yet active): the
   /// `stable` response re-evaluates them on the predicted positions inside the constraint solve.
-  /// Faces and edges are found only where they are in contact.
+  /// Faces and edges are found only where they are in contact (tips, below, within the tip band).
   float vertex_margin = 0.0f;
   /// Tips (the `stable` response; 0 lists none): where the field is searched by descent, a face
   /// whose deepest point lies more than tip_depth deeper than its corners' field interpolated

@@ -128,12 +128,13 @@ void project_tip_contacts(std::span<Vec3> p, std::span<const Vec3> x, const Clot
   for (const std::size_t slot : contacts.tip_slots) {
     const Contact& tip = contacts.tips.contacts[slot];
     const Triangle& t = topology.triangles[slot % nf];
+    const Solid& solid = solids[slot / nf];
     // phi is 1-Lipschitz and no point of the face moved further than its corners since the search:
-    // a face that was further than that beyond the thickness is still beyond it.
+    // a face that was further than that beyond the thickness is still beyond it, if the solid is
+    // where it was.
     const float moved_most = std::sqrt(std::max({(p[t[0]] - x[t[0]]).squaredNorm(), (p[t[1]] - x[t[1]]).squaredNorm(),
                                                  (p[t[2]] - x[t[2]]).squaredNorm()}));
-    if (tip.depth + moved_most < 0.0f) continue;
-    const Solid& solid = solids[slot / nf];
+    if (solid.velocity.at_rest() && tip.depth + moved_most < 0.0f) continue;
     // From the search's deepest point: the face has moved little since (x is where it searched).
     Vec3 start;
     closest_point_on_triangle(tip.point, x[t[0]], x[t[1]], x[t[2]], start);

@@ -178,8 +178,8 @@ template <class S, class E, class CornerSample>
                                                      const Vec3* start = nullptr) {
   SurfacePoint best;
   if (start) {
-    const Vec3 point = (*start)[0] * element.corner(0) + (*start)[1] * element.corner(1) +
-                       (E::corners == 3 ? (*start)[2] : 0.0f) * element.corner(E::corners - 1);
+    Vec3 point = Vec3::Zero();
+    for (int k = 0; k < E::corners; ++k) point += (*start)[k] * element.corner(k);
     best = {point, *start, shape.sample(point), 0};
   } else {
     best = {element.centroid(), Vec3::Constant(1.0f / E::corners), shape.sample(element.centroid()), 0};
