@@ -40,6 +40,15 @@ void carry(const Solid& solid, const Shape& shape, bool moving, const Vec3& poin
   c.point = point;
 }
 
+/// Position-level Coulomb friction (Macklin et al. 2014, eq. 24): of a contact point's displacement
+/// `moved` over the substep (relative to the solid's surface), the tangential part to take back,
+/// all of it within `limit` (mu times the normal correction: static), else `limit` of it (kinetic).
+Vec3 friction_taken_back(const Vec3& moved, const Vec3& normal, float limit) {
+  const Vec3 tangential = moved - moved.dot(normal) * normal;
+  const float slip = tangential.norm();
+  return slip <= limit ? tangential : Vec3(tangential * (limit / slip));
+}
+
 /// The vertices [begin, end) of the loop below, four at a time, where their only solid is a sphere
 /// at rest: carry and the projection of one contact (CorrectionSum with one push, its average, the
 /// friction) written lane-wise in the scalar code's order of operations (lanes.hpp), so each vertex
@@ -152,9 +161,7 @@ void project_tip_contacts(std::span<Vec3> p, std::span<const Vec3> x, const Clot
     const Vec3& w = deepest.bary;
     Vec3 moved = deepest.point + correction - (w[0] * x[t[0]] + w[1] * x[t[1]] + w[2] * x[t[2]]);
     if (!solid.velocity.at_rest()) moved -= dt_s * solid.surface_velocity(deepest.point);
-    const Vec3 tangential = moved - moved.dot(normal) * normal;
-    const float slip = tangential.norm(), limit = solid.friction * depth;
-    correction -= slip <= limit ? tangential : Vec3(tangential * (limit / slip));
+    correction -= friction_taken_back(moved, normal, solid.friction * depth);
     // The point's correction shared over the corners as the PBD projection shares a push.
     const Vec3 share = corner_pushes(1.0f, w, std::array<float, 3>{inv_mass[t[0]], inv_mass[t[1]], inv_mass[t[2]]});
     for (std::size_t k = 0; k < 3; ++k)
@@ -180,11 +187,7 @@ void project_vertex_contacts(std::span<Vec3> p, std::span<const Vec3> x, std::sp
     const float push = vc.dp.norm();
     if (push <= 0.0f) return;  // nothing violated, or opposite pushes of two solids cancelled
     p[i] += vc.dp;
-    const Vec3 moved = p[i] - x[i] - dt_s * vc.surface_velocity;
-    const Vec3 tangential = moved - moved.dot(vc.normal) * vc.normal;
-    const float slip = tangential.norm();
-    const float limit = vc.friction * push;
-    p[i] -= slip <= limit ? tangential : Vec3(tangential * (limit / slip));
+    p[i] -= friction_taken_back(p[i] - x[i] - dt_s * vc.surface_velocity, vc.normal, vc.friction * push);
   };
   for (std::size_t s = 0; s < ns; ++s) {
     const Solid& solid = solids[s];

@@ -540,10 +540,11 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
       Contact* edges = out.edges.contacts.data() + s * ne;
       auto face_of = [&](const Triangle& t) { return TriangleElement{x[t[0]], x[t[1]], x[t[2]]}; };
       auto edge_of = [&](const Edge& e) { return SegmentElement{x[e[0]], x[e[1]]}; };
-      auto face_beyond = [&](std::size_t f) {
+      auto face_beyond_band = [&](std::size_t f, float band) {
         const Triangle& t = topology.triangles[f];
-        return face_of(t).beyond(settings.thickness, phi[t[0]], phi[t[1]], phi[t[2]]);
+        return face_of(t).beyond(band, phi[t[0]], phi[t[1]], phi[t[2]]);
       };
+      auto face_beyond = [&](std::size_t f) { return face_beyond_band(f, settings.thickness); };
       // Where deepest() takes a closed form, and where it descends.
       const bool by_descent = !(settings.closed_form && has_closed_form<S>);
       // An edge is part of each of its triangles, so it lies no deeper than the shallowest: where
@@ -584,12 +585,11 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
       Contact* tips = out.tips.contacts.data() + s * nf;
       parallel_elements(nf, grain, [&](std::size_t f) {
         const Triangle& t = topology.triangles[f];
-        const TriangleElement element = face_of(t);
-        if (element.beyond(face_band, phi[t[0]], phi[t[1]], phi[t[2]])) {
+        if (face_beyond_band(f, face_band)) {
           face_state[f] = SlotState::Culled;
           return ElementResult{SlotState::Culled};
         }
-        const SurfacePoint point = deepest(shape, element, settings, corner_of(t));
+        const SurfacePoint point = deepest(shape, face_of(t), settings, corner_of(t));
         const ElementResult r = settle(point, settings.thickness, corner_masses(inv_mass, t), faces[f]);
         face_state[f] = r.state;
         if (r.state == SlotState::Found) touch_face(t);

@@ -854,25 +854,11 @@ int read_hierarchy_levels(const Object& root) {
                    });
 }
 
-/// "damping": "auto" (the default: StepSettings::kStableDamping for stable, 0 for the others) or a
-/// rate >= 0 in 1/s.
-float read_damping(const Object& root) {
-  return read_auto(root, "damping", StepSettings::kDampingAuto, "a number",
-                   [&](const json& v, const std::string& path) { return root.check().real(v, path, at_least(0.0)); });
-}
-
-/// "hierarchy_support": "auto" (the default: StepSettings::kStableSupport for stable, 1 for the others)
-/// or a mass ratio >= 1.
-float read_hierarchy_support(const Object& root) {
-  return read_auto(root, "hierarchy_support", StepSettings::kSupportAuto, "a number",
-                   [&](const json& v, const std::string& path) { return root.check().real(v, path, at_least(1.0)); });
-}
-
-/// "tip_depth": "auto" (the default: StepSettings::kStableTipDepth thicknesses for stable) or a
-/// length >= 0 in m (0 holds no tips).
-float read_tip_depth(const Object& root) {
-  return read_auto(root, "tip_depth", StepSettings::kTipDepthAuto, "a number",
-                   [&](const json& v, const std::string& path) { return root.check().real(v, path, at_least(0.0)); });
+/// A number >= least under `key`, or "auto" (the default) for `automatic`, which the method resolves
+/// (StepSettings' *_in_use).
+float read_auto_number(const Object& root, std::string_view key, float automatic, double least) {
+  return read_auto(root, key, automatic, "a number",
+                   [&](const json& v, const std::string& path) { return root.check().real(v, path, at_least(least)); });
 }
 
 /// Scene::frames from "frames", or from "duration" (default 3 s) in whole time steps.
@@ -1026,9 +1012,11 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   scene.step.hierarchy_levels = read_hierarchy_levels(root);
   scene.step.hierarchy_iterations =
       root.integer("hierarchy_iterations", scene.step.hierarchy_iterations, at_least(1.0));
-  scene.step.hierarchy_support = read_hierarchy_support(root);
-  scene.step.tip_depth = read_tip_depth(root);
-  scene.step.damping = read_damping(root);
+  // A mass ratio >= 1 (kStableSupport for stable, 1 for the others); a length in m (kStableTipDepth
+  // thicknesses for stable, 0 holds no tips); a rate in 1/s (kStableDamping for stable, 0 for the others).
+  scene.step.hierarchy_support = read_auto_number(root, "hierarchy_support", StepSettings::kSupportAuto, 1.0);
+  scene.step.tip_depth = read_auto_number(root, "tip_depth", StepSettings::kTipDepthAuto, 0.0);
+  scene.step.damping = read_auto_number(root, "damping", StepSettings::kDampingAuto, 0.0);
   scene.step.gravity = root.vec3("gravity", scene.step.gravity);
   scene.frames = read_frames(root, scene.step.dt);
   const std::optional<ClothAbove> above = read_cloth(root, base_dir, scene);
