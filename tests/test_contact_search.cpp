@@ -133,6 +133,40 @@ TEST(DeepestPoint, ClosedFormsAgreeWithDescent) {
   }
 }
 
+// A box's closed forms (over one face's region, and outside beside one edge) against brute force,
+// on triangles placed where a cloth lies on a box: over a face, and draped over an edge. Where the
+// triangle lies outside the box, its deepest point has a closed form and must be exact; where
+// it reaches in, the descent decides, as close as DescentMatchesBruteForce asks.
+TEST(DeepestPoint, BoxClosedFormsMatchBruteForce) {
+  const Transform placed{Vec3(0.1f, -0.05f, 0.2f), Quat(Eigen::AngleAxisf(0.4f, Vec3(1, 2, 3).normalized())), 1.5f};
+  for (const Shape& shape : {Shape{Box{Vec3(0.3f, 0.05f, 0.2f)}, placed}, Shape{RoundedBox{Vec3(0.3f, 0.05f, 0.2f), 0.02f}, placed}}) {
+    std::mt19937 rng(41);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    int outside = 0, reaching_in = 0;
+    for (int k = 0; k < 600; ++k) {
+      // Local: over the top's middle, or over the edge along z between the top and the +x side.
+      const Vec3 centre = k % 2 ? Vec3(0.2f * u(rng), 0.065f + 0.01f * u(rng), 0.15f * u(rng))
+                                : Vec3(0.31f + 0.01f * u(rng), 0.06f + 0.01f * u(rng), 0.15f * u(rng));
+      auto corner = [&] { return placed.to_world(centre + 0.02f * Vec3(u(rng), u(rng), u(rng))); };
+      const Tri t{corner(), corner(), corner()};
+      const SurfacePoint closed = deepest_point_on_triangle(shape, t.a, t.b, t.c, ContactSettings{});
+      const float brute = brute_force_min_phi(shape, t);
+      EXPECT_NEAR(shape.phi(closed.point), closed.sdf.phi, 1e-6f);
+      EXPECT_NEAR(closed.bary.sum(), 1.0f, 1e-5f);
+      if (brute > 1e-5f) {  // outside the box (and the rounded box's inner box): exact
+        ++outside;
+        EXPECT_NEAR(closed.sdf.phi, brute, 3e-6f) << "triangle " << k;
+        EXPECT_EQ(closed.iterations, 0) << "triangle " << k << ": a closed form, not the descent";
+      } else {
+        ++reaching_in;
+        EXPECT_NEAR(closed.sdf.phi, brute, 1e-4f) << "triangle " << k;
+      }
+    }
+    EXPECT_GT(outside, 350);
+    EXPECT_GT(reaching_in, 100);
+  }
+}
+
 TEST(DeepestPoint, SegmentOnSphere) {
   const Shape sphere{Sphere{0.25f}, {}};
   const SurfacePoint p = deepest_point_on_segment(sphere, Vec3(-0.5f, 0.2f, 0), Vec3(0.5f, 0.2f, 0), ContactSettings{});

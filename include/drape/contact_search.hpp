@@ -6,7 +6,9 @@
 // longest edge), so the vertices' own samples decide it and culling costs no sample of its own
 // (phi is 1-Lipschitz: no point of the sphere is deeper than phi(centre) - radius), then the
 // deepest point of the element in the solid,
-//   closed form where the solid has one (plane: lowest corner; sphere: closest point to the centre),
+//   closed form where the solid has one (plane: lowest corner; sphere: closest point to the centre;
+//   box and rounded box: the lowest corner over one face's region, and outside beside one edge the
+//   point nearest the edge or a corner),
 //   projected gradient descent x_{i+1} = P(x_i - alpha grad phi(x_i)) otherwise.
 // Faces are searched before edges: with a closed form, an edge of a face out of contact is culled
 // too (it is part of that face, so no deeper than the face's deepest point).
@@ -33,7 +35,7 @@ struct ContactSettings {
   bool faces = true;             ///< search triangle faces
   bool edges = true;             ///< search mesh edges
   bool vertices = true;          ///< test vertices
-  bool closed_form = true;       ///< use the closed-form deepest point where the solid has one
+  bool closed_form = true;       ///< use the closed-form deepest point where the solid has one (a plane, a sphere; a box where the element lies over one face or beside one edge)
   /// Vertices with phi < thickness + vertex_margin are reported too (as found, not yet active): the
   /// `stable` response re-evaluates them on the predicted positions inside the constraint solve.
   /// Faces and edges are found only where they are in contact (tips, below, within the tip band).
@@ -70,10 +72,11 @@ SurfacePoint deepest_point_on_segment(const Shape& shape, const Vec3& a, const V
 /// The projected gradient descent alone, whatever the shape (to test it against the closed forms).
 SurfacePoint descend_on_triangle(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
                                  const ContactSettings& settings);
-/// The descent from the point of barycentric weights `start` alone: a face searched again after a
-/// small move (a tip inside the solve) takes a step or two from where the last search left it.
-SurfacePoint descend_on_triangle_from(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
-                                      const Vec3& start, const ContactSettings& settings);
+/// deepest_point_on_triangle, where the descent runs from the point of barycentric weights `start`
+/// alone: a face searched again after a small move (a tip inside the solve) takes a step or two
+/// from where the last search left it.
+SurfacePoint deepest_point_on_triangle_from(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
+                                            const Vec3& start, const ContactSettings& settings);
 
 /// A corner's push where it takes none (a pinned corner, or no corner of the element free to move).
 inline constexpr float kNoPush = -1.0f;

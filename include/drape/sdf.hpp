@@ -170,11 +170,15 @@ struct TypedShape {
   float inverse_scale;
 
   // Written out in scalars: inside the large search loops GCC leaves Eigen's small expressions as calls.
-  [[gnu::always_inline]] SdfSample sample(const Vec3& world) const {
+  /// A world point in the primitive's frame.
+  [[gnu::always_inline]] Vec3 to_local(const Vec3& world) const {
     const float dx = world.x() - transform.translation.x(), dy = world.y() - transform.translation.y(),
                 dz = world.z() - transform.translation.z();
     auto along = [&](const Vec3& axis) { return inverse_scale * (axis.x() * dx + axis.y() * dy + axis.z() * dz); };
-    const SdfSample local = sample_local(geometry, Vec3(along(axes[0]), along(axes[1]), along(axes[2])));
+    return {along(axes[0]), along(axes[1]), along(axes[2])};
+  }
+  [[gnu::always_inline]] SdfSample sample(const Vec3& world) const {
+    const SdfSample local = sample_local(geometry, to_local(world));
     const float gx = local.grad.x(), gy = local.grad.y(), gz = local.grad.z();
     auto component = [&](int k) { return gx * axes[0][k] + gy * axes[1][k] + gz * axes[2][k]; };
     return {local.phi * transform.scale, Vec3(component(0), component(1), component(2))};

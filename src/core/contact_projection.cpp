@@ -147,7 +147,7 @@ void project_tip_contacts(std::span<Vec3> p, std::span<const Vec3> x, const Clot
     // From the search's deepest point: the face has moved little since (x is where it searched).
     Vec3 start;
     closest_point_on_triangle(tip.point, x[t[0]], x[t[1]], x[t[2]], start);
-    const SurfacePoint deepest = descend_on_triangle_from(solid.shape, p[t[0]], p[t[1]], p[t[2]], start, settings);
+    const SurfacePoint deepest = deepest_point_on_triangle_from(solid.shape, p[t[0]], p[t[1]], p[t[2]], start, settings);
     const float depth = settings.thickness - deepest.sdf.phi;
     if (depth <= 0.0f) continue;
     Vec3 normal = deepest.sdf.grad;

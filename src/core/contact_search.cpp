@@ -8,6 +8,7 @@
 #include <array>
 #include <atomic>
 #include <limits>
+#include <optional>
 #include <type_traits>
 
 // Flattening (every call inlined, recursively) is for optimised builds: under the sanitizers'
@@ -128,6 +129,7 @@ struct TriangleElement {
   }
   static constexpr int corners = 3;
   const Vec3& corner(int k) const { return k == 0 ? a : k == 1 ? b : c; }
+  Vec3& corner(int k) { return k == 0 ? a : k == 1 ? b : c; }
 };
 
 struct SegmentElement {
@@ -153,6 +155,7 @@ struct SegmentElement {
   }
   static constexpr int corners = 2;
   const Vec3& corner(int k) const { return k == 0 ? a : b; }
+  Vec3& corner(int k) { return k == 0 ? a : b; }
 };
 
 Vec3 corner_weights(int k) { return Vec3::Unit(k); }
@@ -273,17 +276,122 @@ template <class S, class E, class CornerSample>
 template <class S>
 constexpr bool has_closed_form = std::is_same_v<S, TypedShape<Plane>> || std::is_same_v<S, TypedShape<Sphere>>;
 
+/// The field at each corner of `element`, sampled.
+template <class S, class E>
+auto sampled_corners(const S& shape, const E& element) {
+  return [&](int k) { return shape.sample(element.corner(k)); };
+}
+
+/// The element's lowest corner, by the corners' samples: the deepest point where the field is linear.
+template <class E, class CornerSample>
+SurfacePoint lowest_corner(const E& element, CornerSample&& corner_sample) {
+  SurfacePoint best{element.a, corner_weights(0), corner_sample(0), 0};
+  for (int k = 1; k < E::corners; ++k) {
+    const SdfSample s = corner_sample(k);
+    if (s.phi < best.sdf.phi) best = {element.corner(k), corner_weights(k), s, 0};
+  }
+  return best;
+}
+
+/// Boxes (and rounded ones) have a closed form over the elements that lie within one face's
+/// region of the field, or outside beside one edge (box_closed_form).
+template <class S>
+constexpr bool has_box_regions = std::is_same_v<S, TypedShape<Box>> || std::is_same_v<S, TypedShape<RoundedBox>>;
+
+/// The deepest point of an element against a box (a rounded box: its inner box, whose field
+/// it offsets by the radius), where the field has a closed form over the whole element; nothing
+/// where it has not (the descent decides). In local coordinates q, half extents h:
+/// - Of face (i, s) the field is s q_i - h_i over the region |q_j| <= min(h_j, h_j - h_i + s q_i)
+///   (j != i), inside the box and outside alike. The region is convex, so an element whose
+///   corners all lie in it lies in it too, and the deepest point is the lowest corner.
+/// - Outside the box, beside the edge of faces (i, s_i) and (j, s_j), the field is the distance,
+///   in the plane of (u, w) = (s_i q_i - h_i, s_j q_j - h_j), to the quadrant u, w <= 0. Over an
+///   element whose corners lie there (no coordinate beyond the box but those two, on those sides)
+///   and which does not reach into the quadrant, that distance is least at a corner or at the
+///   point nearest the quadrant's apex: of two disjoint convex sets in a plane, the nearest
+///   points include a vertex of one of them.
+/// These are where a cloth resting on a box lies: on a table most faces are in the top's region
+/// (the descent found the same corner after a line search), and those over its edges are tips,
+/// where the descent took 7-12 iterations along the edge.
+template <class S, class E, class CornerSample>
+std::optional<SurfacePoint> box_closed_form(const S& shape, const E& element, CornerSample&& corner_sample) {
+  Vec3 h = shape.geometry.half_extents;
+  if constexpr (std::is_same_v<S, TypedShape<RoundedBox>>) {
+    h -= Vec3::Constant(std::min(shape.geometry.radius, h.minCoeff()));
+  }
+  constexpr int K = E::corners;
+  std::array<Vec3, K> q;
+  for (int k = 0; k < K; ++k) q[static_cast<std::size_t>(k)] = shape.to_local(element.corner(k));
+  Eigen::Index i = 0;
+  (q[0].cwiseAbs() - h).maxCoeff(&i);  // the face nearest the first corner (or that it lies beyond)
+  const float s_i = q[0][i] < 0.0f ? -1.0f : 1.0f;
+  const bool in_face_region = std::all_of(q.begin(), q.end(), [&](const Vec3& c) {
+    const float beyond_face = s_i * c[i] - h[i];
+    for (Eigen::Index j = 0; j < 3; ++j) {
+      const float beyond_side = std::abs(c[j]) - h[j];
+      if (j != i && (beyond_side > 0.0f || beyond_side > beyond_face)) return false;
+    }
+    return true;
+  });
+  if (in_face_region) return lowest_corner(element, corner_sample);
+
+  // Beside an edge: the coordinates beyond the box, over all corners, are two, each on one side.
+  std::array<float, 3> side{0.0f, 0.0f, 0.0f};  // per axis: the side some corner lies beyond, or 0
+  for (const Vec3& c : q) {
+    bool outside = false;
+    for (Eigen::Index m = 0; m < 3; ++m) {
+      if (!(std::abs(c[m]) > h[m])) continue;
+      const float sign = c[m] < 0.0f ? -1.0f : 1.0f;
+      if (side[static_cast<std::size_t>(m)] == -sign) return std::nullopt;  // beyond both faces of an axis
+      side[static_cast<std::size_t>(m)] = sign;
+      outside = true;
+    }
+    if (!outside) return std::nullopt;  // a corner inside the box
+  }
+  std::array<Eigen::Index, 2> axes{};
+  std::size_t count = 0;
+  for (Eigen::Index m = 0; m < 3; ++m) {
+    if (side[static_cast<std::size_t>(m)] == 0.0f) continue;
+    if (count == 2) return std::nullopt;  // beyond three faces: beside a corner of the box
+    axes[count++] = m;
+  }
+  if (count != 2) return std::nullopt;
+  const auto [a, b] = axes;
+  const float s_a = side[static_cast<std::size_t>(a)], s_b = side[static_cast<std::size_t>(b)];
+  std::array<Vec3, K> flat;  // the corners in the (u, w) plane
+  for (std::size_t k = 0; k < q.size(); ++k) flat[k] = Vec3(s_a * q[k][a] - h[a], s_b * q[k][b] - h[b], 0.0f);
+  // Reaching into the quadrant: a side of the element crosses one of its two boundary rays (the
+  // apex inside the element is caught below, its nearest point then being the apex itself).
+  for (int k = 0; k < K; ++k) {
+    const Vec3& p = flat[static_cast<std::size_t>(k)];
+    const Vec3& r = flat[static_cast<std::size_t>((k + 1) % K)];
+    for (int axis = 0; axis < 2; ++axis) {
+      const int other = 1 - axis;
+      if ((p[axis] > 0.0f) == (r[axis] > 0.0f)) continue;
+      const float t = p[axis] / (p[axis] - r[axis]);
+      if (p[other] + t * (r[other] - p[other]) <= 0.0f) return std::nullopt;
+    }
+    if constexpr (K == 2) break;  // a segment has one side
+  }
+  E in_plane = element;
+  for (int k = 0; k < K; ++k) in_plane.corner(k) = flat[static_cast<std::size_t>(k)];
+  Vec3 bary;
+  const Vec3 nearest = in_plane.project(Vec3::Zero(), bary);
+  if (nearest.x() <= 0.0f && nearest.y() <= 0.0f) return std::nullopt;  // the apex within the element
+  const SurfacePoint corner = lowest_corner(element, corner_sample);
+  Vec3 point = Vec3::Zero();
+  for (int k = 0; k < K; ++k) point += bary[k] * element.corner(k);
+  const SdfSample at = shape.sample(point);
+  if (!(at.phi < corner.sdf.phi)) return corner;
+  return SurfacePoint{point, bary, at, 0};
+}
+
 /// Deepest point in closed form: a plane is linear, so its minimum over an element is at the lowest
 /// corner; a sphere's phi grows with the distance to its centre, so it is the closest point to it.
 template <class S, class E>
 [[gnu::always_inline]] inline SurfacePoint closed_form(const S& shape, const E& element) {
   if constexpr (std::is_same_v<S, TypedShape<Plane>>) {
-    SurfacePoint best{element.a, corner_weights(0), shape.sample(element.a), 0};
-    for (int k = 1; k < E::corners; ++k) {
-      const SdfSample s = shape.sample(element.corner(k));
-      if (s.phi < best.sdf.phi) best = {element.corner(k), corner_weights(k), s, 0};
-    }
-    return best;
+    return lowest_corner(element, sampled_corners(shape, element));
   } else {
     Vec3 bary;
     const Vec3 p = element.project(shape.transform.translation, bary);
@@ -291,18 +399,25 @@ template <class S, class E>
   }
 }
 
-/// The field at each corner of `element`, sampled.
-template <class S, class E>
-auto sampled_corners(const S& shape, const E& element) {
-  return [&](int k) { return shape.sample(element.corner(k)); };
-}
+/// The deepest point of an element, and whether the descent found it (rather than a closed form).
+struct Deepest {
+  SurfacePoint point;
+  bool descended = false;
+};
 
+/// Where the descent runs, it starts from `start` (barycentric weights) if given, as descend().
 template <class S, class E, class CornerSample>
-SurfacePoint deepest(const S& shape, const E& element, const ContactSettings& settings, CornerSample&& corner_sample) {
+Deepest deepest(const S& shape, const E& element, const ContactSettings& settings, CornerSample&& corner_sample,
+                const Vec3* start = nullptr) {
   if constexpr (has_closed_form<S>) {
-    if (settings.closed_form) return closed_form(shape, element);
+    if (settings.closed_form) return {closed_form(shape, element)};
   }
-  return descend(shape, element, settings, corner_sample);
+  if constexpr (has_box_regions<S>) {
+    if (settings.closed_form) {
+      if (const std::optional<SurfacePoint> p = box_closed_form(shape, element, corner_sample)) return {*p};
+    }
+  }
+  return {descend(shape, element, settings, corner_sample, start), true};
 }
 
 /// What the search did with one element: returned by value, so a chunk's counters stay in
@@ -311,12 +426,15 @@ struct ElementResult {
   SlotState state;
   bool in_contact = false;
   int iterations = 0;
+  bool descended = false;
 };
 
 /// An element whose deepest point lies `depth` = thickness - phi there into the contact band: in
-/// contact where depth > 0, its contact (contact_at(depth)) then written to `out`.
+/// contact where depth > 0, its contact (contact_at(depth)) then written to `out`. Forced inline
+/// (both): with the boxes' closed forms in the face loop GCC called them, the table's search 1.1
+/// times as long.
 template <class ContactAt>
-ElementResult settle(float depth, int iterations, ContactAt&& contact_at, Contact& out) {
+[[gnu::always_inline]] inline ElementResult settle(float depth, int iterations, ContactAt&& contact_at, Contact& out) {
   if (depth <= 0.0f) return {SlotState::Searched, false, iterations};
   out = contact_at(depth);
   return {SlotState::Found, true, iterations};
@@ -324,7 +442,8 @@ ElementResult settle(float depth, int iterations, ContactAt&& contact_at, Contac
 
 /// settle for the deepest point p of an element whose corners have inverse masses inv_mass.
 template <std::size_t K>
-ElementResult settle(const SurfacePoint& p, float thickness, const std::array<float, K>& inv_mass, Contact& out) {
+[[gnu::always_inline]] inline ElementResult settle(const SurfacePoint& p, float thickness,
+                                                   const std::array<float, K>& inv_mass, Contact& out) {
   return settle(thickness - p.sdf.phi, p.iterations, [&](float depth) {
     return Contact{corner_pushes(depth, p.bary, inv_mass), p.sdf.grad, depth, p.point};
   }, out);
@@ -336,7 +455,10 @@ template <class S, class E, class CornerSample, std::size_t K>
 ElementResult search_element(const S& shape, const E& element, bool culled, const ContactSettings& settings,
                              CornerSample&& corner_sample, const std::array<float, K>& inv_mass, Contact& out) {
   if (culled) return {SlotState::Culled};
-  return settle(deepest(shape, element, settings, corner_sample), settings.thickness, inv_mass, out);
+  const Deepest d = deepest(shape, element, settings, corner_sample);
+  ElementResult r = settle(d.point, settings.thickness, inv_mass, out);
+  r.descended = d.descended;
+  return r;
 }
 
 /// The inverse masses of an element's corners.
@@ -356,17 +478,19 @@ struct AtomicStats {
 template <class F>
 void parallel_elements(std::size_t count, std::size_t grain, F&& per_element, AtomicStats& totals) {
   parallel_chunks(0, count, grain, [&](const ChunkRange& range) {
-    std::size_t culled = 0, in_contact = 0, iterations = 0;
+    std::size_t culled = 0, in_contact = 0, iterations = 0, descended = 0;
     for (std::size_t e = range.begin(); e != range.end(); ++e) {
       const ElementResult r = per_element(e);
       culled += r.state == SlotState::Culled;
       in_contact += r.in_contact;
       iterations += static_cast<std::size_t>(r.iterations);
+      descended += r.descended;
     }
     totals.culled += culled;
     totals.searched += range.size() - culled;
     totals.in_contact += in_contact;
     totals.iterations += iterations;
+    totals.descended += descended;
   });
 }
 
@@ -458,7 +582,7 @@ SurfacePoint deepest_point_on_triangle(const Shape& shape, const Vec3& a, const 
                                        const ContactSettings& settings) {
   return shape.visit([&](const auto& typed) {
     const TriangleElement element{a, b, c};
-    return deepest(typed, element, settings, sampled_corners(typed, element));
+    return deepest(typed, element, settings, sampled_corners(typed, element)).point;
   });
 }
 
@@ -466,7 +590,7 @@ SurfacePoint deepest_point_on_segment(const Shape& shape, const Vec3& a, const V
                                       const ContactSettings& settings) {
   return shape.visit([&](const auto& typed) {
     const SegmentElement element{a, b};
-    return deepest(typed, element, settings, sampled_corners(typed, element));
+    return deepest(typed, element, settings, sampled_corners(typed, element)).point;
   });
 }
 
@@ -478,11 +602,11 @@ SurfacePoint descend_on_triangle(const Shape& shape, const Vec3& a, const Vec3& 
   });
 }
 
-SurfacePoint descend_on_triangle_from(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
-                                      const Vec3& start, const ContactSettings& settings) {
+SurfacePoint deepest_point_on_triangle_from(const Shape& shape, const Vec3& a, const Vec3& b, const Vec3& c,
+                                            const Vec3& start, const ContactSettings& settings) {
   return shape.visit([&](const auto& typed) {
     const TriangleElement element{a, b, c};
-    return descend(typed, element, settings, sampled_corners(typed, element), &start);
+    return deepest(typed, element, settings, sampled_corners(typed, element), &start).point;
   });
 }
 
@@ -545,7 +669,8 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
         return face_of(t).beyond(band, phi[t[0]], phi[t[1]], phi[t[2]]);
       };
       auto face_beyond = [&](std::size_t f) { return face_beyond_band(f, settings.thickness); };
-      // Where deepest() takes a closed form, and where it descends.
+      // Where deepest() takes a closed form for every element, and where it may descend (a box
+      // descends only on the elements beyond one face's region).
       const bool by_descent = !(settings.closed_form && has_closed_form<S>);
       // An edge is part of each of its triangles, so it lies no deeper than the shallowest: where
       // the deepest points are exact (a closed form), an edge whose triangle is not in contact is
@@ -576,7 +701,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
       }
       // Elements searched by descent take a microsecond or so each, unevenly (those near the
       // solid): shorter chunks, so that the threads finish together on a small cloth too.
-      const std::size_t grain = by_descent ? 64 : 512, searched_before = totals.searched;
+      const std::size_t grain = by_descent ? 64 : 512;
       // With tips, the faces are searched out to the tip band, and listed in contact within the
       // thickness as without.
       const bool with_tips = by_descent && settings.tip_depth > 0.0f;
@@ -589,8 +714,9 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
           face_state[f] = SlotState::Culled;
           return ElementResult{SlotState::Culled};
         }
-        const SurfacePoint point = deepest(shape, face_of(t), settings, corner_of(t));
-        const ElementResult r = settle(point, settings.thickness, corner_masses(inv_mass, t), faces[f]);
+        const auto [point, descended] = deepest(shape, face_of(t), settings, corner_of(t));
+        ElementResult r = settle(point, settings.thickness, corner_masses(inv_mass, t), faces[f]);
+        r.descended = descended;
         face_state[f] = r.state;
         if (r.state == SlotState::Found) touch_face(t);
         if (with_tips) {
@@ -611,7 +737,6 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
         if (r.state == SlotState::Found) touch_edge(ed);
         return r;
       }, totals);
-      if (by_descent) totals.descended += totals.searched - searched_before;
     });
   }
   out.tip_slots.clear();  // keeps its capacity
