@@ -167,6 +167,34 @@ TEST(DeepestPoint, BoxClosedFormsMatchBruteForce) {
   }
 }
 
+// A capsule's closed form (the point nearest its axis) against brute force, for a thick one and a
+// rod thinner than the triangles, rotated and scaled: faces over it, across it and through it.
+TEST(DeepestPoint, CapsuleClosedFormMatchesBruteForce) {
+  const Transform placed{Vec3(0.05f, 0.1f, -0.1f), Quat(Eigen::AngleAxisf(0.7f, Vec3(3, 1, 2).normalized())), 1.3f};
+  for (const Shape& shape : {Shape{Capsule{0.1f, 0.2f}, placed}, Shape{Capsule{0.004f, 0.3f}, placed}}) {
+    int crossing = 0;
+    for (const Tri& t : triangles_near(shape, 300, 43, 0.04f)) {
+      const SurfacePoint closed = deepest_point_on_triangle(shape, t.a, t.b, t.c, ContactSettings{});
+      const float brute = brute_force_min_phi(shape, t);
+      EXPECT_EQ(closed.iterations, 0);
+      EXPECT_NEAR(closed.sdf.phi, brute, 3e-6f) << "triangle " << t.a.transpose() << " | " << t.b.transpose() << " | "
+                                                << t.c.transpose();
+      EXPECT_NEAR(shape.phi(closed.point), closed.sdf.phi, 1e-6f);
+      EXPECT_LT((closed.bary[0] * t.a + closed.bary[1] * t.b + closed.bary[2] * t.c - closed.point).norm(), 1e-6f);
+      // Through the axis (the rod's): the deepest point is as deep as the capsule.
+      crossing += closed.sdf.phi < -0.999f * placed.scale * std::get<Capsule>(shape.geometry).radius;
+      // The segment from a to b, against samples along it.
+      const SurfacePoint on_edge = deepest_point_on_segment(shape, t.a, t.b, ContactSettings{});
+      float edge_brute = std::numeric_limits<float>::infinity();
+      for (int k = 0; k <= 20000; ++k) edge_brute = std::min(edge_brute, shape.phi(t.a + (static_cast<float>(k) / 20000.0f) * (t.b - t.a)));
+      EXPECT_NEAR(on_edge.sdf.phi, edge_brute, 3e-6f);
+    }
+    if (std::get<Capsule>(shape.geometry).radius < 0.01f) {
+      EXPECT_GT(crossing, 5) << "the rod passes through some";
+    }
+  }
+}
+
 TEST(DeepestPoint, SegmentOnSphere) {
   const Shape sphere{Sphere{0.25f}, {}};
   const SurfacePoint p = deepest_point_on_segment(sphere, Vec3(-0.5f, 0.2f, 0), Vec3(0.5f, 0.2f, 0), ContactSettings{});
@@ -425,6 +453,22 @@ TEST(FindContacts, AFaceOverARidgeBetweenItsCornersIsATip) {
   EXPECT_EQ(above.set.faces.active(0), nullptr);
   EXPECT_EQ(above.set.tip_slots, std::vector<std::size_t>{0});
   EXPECT_TRUE(OneFace(blade(), 0.1045f).set.tip_slots.empty()) << "4.5 mm above: beyond the tip band";
+}
+
+// A rod thinner than the face, under it between its corners: the capsule's closed form is exact,
+// and the face is a tip as over the blade.
+TEST(FindContacts, AThinRodUnderAFaceIsATip) {
+  const Solid rod{"rod", Shape{Capsule{0.002f, 0.2f}, Transform{Vec3(0.0f, 0.098f, 0.0f),
+                                                              Quat(Eigen::AngleAxisf(0.5f * 3.14159265f, Vec3::UnitZ())), 1.0f}},
+                  0.0f};
+  const OneFace face(rod, 0.101f);
+  ASSERT_NE(face.set.faces.active(0), nullptr) << "1 mm above the rod: within the thickness";
+  ASSERT_EQ(face.set.tip_slots, std::vector<std::size_t>{0});
+  const Contact& tip = face.set.tips.contacts[0];
+  EXPECT_NEAR(tip.depth, 0.001f, 1e-5f);
+  EXPECT_TRUE(tip.normal.isApprox(Vec3::UnitY(), 1e-4f)) << tip.normal.transpose();
+  EXPECT_NEAR(tip.point.z(), 0.0f, 1e-5f) << "over the rod's axis";
+  EXPECT_TRUE(OneFace(rod, 0.1045f).set.tip_slots.empty()) << "4.5 mm above: beyond the tip band";
 }
 
 TEST(FindContacts, NoTipWhereTheFieldIsLinearOverTheFaceOrTipsAreOff) {

@@ -7,8 +7,8 @@
 // (phi is 1-Lipschitz: no point of the sphere is deeper than phi(centre) - radius), then the
 // deepest point of the element in the solid,
 //   closed form where the solid has one (plane: lowest corner; sphere: closest point to the centre;
-//   box and rounded box: the lowest corner over one face's region, and outside beside one edge the
-//   point nearest the edge or a corner),
+//   capsule: closest point to the axis; box and rounded box: the lowest corner over one face's
+//   region, and outside beside one edge the point nearest the edge or a corner),
 //   projected gradient descent x_{i+1} = P(x_i - alpha grad phi(x_i)) otherwise.
 // Faces are searched before edges: with a closed form, an edge of a face out of contact is culled
 // too (it is part of that face, so no deeper than the face's deepest point).
@@ -35,12 +35,13 @@ struct ContactSettings {
   bool faces = true;             ///< search triangle faces
   bool edges = true;             ///< search mesh edges
   bool vertices = true;          ///< test vertices
-  bool closed_form = true;       ///< use the closed-form deepest point where the solid has one (a plane, a sphere; a box where the element lies over one face or beside one edge)
+  bool closed_form = true;       ///< use the closed-form deepest point where the solid has one (a plane, a sphere, a capsule; a box where the element lies over one face or beside one edge)
   /// Vertices with phi < thickness + vertex_margin are reported too (as found, not yet active): the
   /// `stable` response re-evaluates them on the predicted positions inside the constraint solve.
   /// Faces and edges are found only where they are in contact (tips, below, within the tip band).
   float vertex_margin = 0.0f;
-  /// Tips (the `stable` response; 0 lists none): where the field is searched by descent, a face
+  /// Tips (the `stable` response; 0 lists none): on every solid but planes and spheres (whose
+  /// closed forms list none), a face
   /// whose deepest point lies more than tip_depth deeper than its corners' field interpolated
   /// there (a part of the solid sharper than the cloth's triangles, poking between the vertices
   /// where only the face sees it), within the tip band, is also listed in ContactSet::tips.

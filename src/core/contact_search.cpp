@@ -274,7 +274,78 @@ template <class S, class E, class CornerSample>
 }
 
 template <class S>
-constexpr bool has_closed_form = std::is_same_v<S, TypedShape<Plane>> || std::is_same_v<S, TypedShape<Sphere>>;
+constexpr bool has_closed_form = std::is_same_v<S, TypedShape<Plane>> || std::is_same_v<S, TypedShape<Sphere>> ||
+                                 std::is_same_v<S, TypedShape<Capsule>>;
+
+/// Parameters s, t of the closest points p0 + s (p1 - p0) and q0 + t (q1 - q0) of two segments
+/// (Ericson, Real-Time Collision Detection, 5.1.9), either of which may be a point.
+[[gnu::always_inline]] inline void closest_on_segments(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1,
+                                                       float& s, float& t) {
+  const Vec3 d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+  const float a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  s = t = 0.0f;
+  if (!(a > 0.0f)) {
+    if (e > 0.0f) t = std::clamp(f / e, 0.0f, 1.0f);
+    return;
+  }
+  const float c = d1.dot(r);
+  if (!(e > 0.0f)) {
+    s = std::clamp(-c / a, 0.0f, 1.0f);
+    return;
+  }
+  const float b = d1.dot(d2), denom = a * e - b * b;
+  s = denom > 0.0f ? std::clamp((b * f - c * e) / denom, 0.0f, 1.0f) : 0.0f;  // parallel: any s
+  t = (b * s + f) / e;
+  if (t < 0.0f) {
+    t = 0.0f;
+    s = std::clamp(-c / a, 0.0f, 1.0f);
+  } else if (t > 1.0f) {
+    t = 1.0f;
+    s = std::clamp((b - c) / a, 0.0f, 1.0f);
+  }
+}
+
+/// The point of an element nearest the segment ab, with its barycentric weights. Of a segment
+/// and a triangle, the nearest points are where they cross, or include an end of the segment
+/// (its point nearest the triangle) or a point of a side of the triangle (nearest the segment).
+template <class E>
+Vec3 nearest_to_segment(const E& element, const Vec3& a, const Vec3& b, Vec3& bary) {
+  if constexpr (E::corners == 2) {
+    float s = 0.0f, t = 0.0f;
+    closest_on_segments(element.a, element.b, a, b, s, t);
+    bary = Vec3(1 - s, s, 0);
+    return element.a + s * (element.b - element.a);
+  } else {
+    float best = std::numeric_limits<float>::infinity();
+    Vec3 nearest = element.a;
+    auto consider = [&](const Vec3& p, const Vec3& w) {
+      float t = 0.0f;
+      const float d2 = (project_on_segment(p, a, b, t) - p).squaredNorm();
+      if (d2 < best) best = d2, nearest = p, bary = w;
+    };
+    Vec3 w;
+    for (const Vec3* end : {&a, &b}) {
+      const Vec3 p = element.project(*end, w);
+      consider(p, w);
+    }
+    for (int k = 0; k < 3; ++k) {
+      const int next = (k + 1) % 3;
+      float s = 0.0f, t = 0.0f;
+      closest_on_segments(element.corner(k), element.corner(next), a, b, s, t);
+      w = Vec3::Zero();
+      w[k] = 1 - s;
+      w[next] = s;
+      consider(element.corner(k) + s * (element.corner(next) - element.corner(k)), w);
+    }
+    const Vec3 n = (element.b - element.a).cross(element.c - element.a);
+    const float da = n.dot(a - element.a), db = n.dot(b - element.a);
+    if ((da <= 0.0f) != (db <= 0.0f)) {  // the segment crosses the triangle's plane
+      const Vec3 p = element.project(a + (da / (da - db)) * (b - a), w);
+      consider(p, w);
+    }
+    return nearest;
+  }
+}
 
 /// The field at each corner of `element`, sampled.
 template <class S, class E>
@@ -387,11 +458,18 @@ std::optional<SurfacePoint> box_closed_form(const S& shape, const E& element, Co
 }
 
 /// Deepest point in closed form: a plane is linear, so its minimum over an element is at the lowest
-/// corner; a sphere's phi grows with the distance to its centre, so it is the closest point to it.
+/// corner; a sphere's phi grows with the distance to its centre, so it is the closest point to it;
+/// a capsule's with the distance to its axis, so it is the point nearest the axis.
 template <class S, class E>
 [[gnu::always_inline]] inline SurfacePoint closed_form(const S& shape, const E& element) {
   if constexpr (std::is_same_v<S, TypedShape<Plane>>) {
     return lowest_corner(element, sampled_corners(shape, element));
+  } else if constexpr (std::is_same_v<S, TypedShape<Capsule>>) {
+    const Vec3 half_axis = (shape.transform.scale * shape.geometry.half_length) * shape.axes[1];
+    Vec3 bary;
+    const Vec3 p = nearest_to_segment(element, shape.transform.translation - half_axis,
+                                      shape.transform.translation + half_axis, bary);
+    return {p, bary, shape.sample(p), 0};
   } else {
     Vec3 bary;
     const Vec3 p = element.project(shape.transform.translation, bary);
@@ -703,8 +781,11 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
       // solid): shorter chunks, so that the threads finish together on a small cloth too.
       const std::size_t grain = by_descent ? 64 : 512;
       // With tips, the faces are searched out to the tip band, and listed in contact within the
-      // thickness as without.
-      const bool with_tips = by_descent && settings.tip_depth > 0.0f;
+      // thickness as without. A capsule's closed form is exact, but a capsule thinner than the
+      // triangles (a rod, a limb under a coarse garment) pokes between a face's corners as a
+      // mesh's ear does: it lists tips too. On a plane there are none; the sphere's four-lane
+      // search lists none (docs/contact.md).
+      const bool with_tips = (by_descent || std::is_same_v<S, TypedShape<Capsule>>) && settings.tip_depth > 0.0f;
       const float face_band = with_tips ? settings.tip_band() : settings.thickness;
       SlotState* tip_state = out.tips.state.data() + s * nf;
       Contact* tips = out.tips.contacts.data() + s * nf;
