@@ -164,6 +164,13 @@ TEST(DeepestPoint, BoxClosedFormsMatchBruteForce) {
     }
     EXPECT_GT(outside, 350);
     EXPECT_GT(reaching_in, 100);
+    // Deep inside, across the box's middle (thin along y), where the nearest face changes sides.
+    for (int k = 0; k < 100; ++k) {
+      auto corner = [&] { return placed.to_world(Vec3(0.05f * u(rng), 0.04f * u(rng), 0.05f * u(rng))); };
+      const Tri t{corner(), corner(), corner()};
+      EXPECT_NEAR(deepest_point_on_triangle(shape, t.a, t.b, t.c, ContactSettings{}).sdf.phi, brute_force_min_phi(shape, t),
+                  1e-4f) << "triangle " << k << " across the middle";
+    }
   }
 }
 

@@ -372,9 +372,9 @@ constexpr bool has_box_regions = std::is_same_v<S, TypedShape<Box>> || std::is_s
 /// The deepest point of an element against a box (a rounded box: its inner box, whose field
 /// it offsets by the radius), where the field has a closed form over the whole element; nothing
 /// where it has not (the descent decides). In local coordinates q, half extents h:
-/// - Of face (i, s) the field is s q_i - h_i over the region |q_j| <= min(h_j, h_j - h_i + s q_i)
-///   (j != i), inside the box and outside alike. The region is convex, so an element whose
-///   corners all lie in it lies in it too, and the deepest point is the lowest corner.
+/// - Of face (i, s) the field is s q_i - h_i over the region s q_i >= 0, |q_j| <= min(h_j, h_j -
+///   h_i + s q_i) (j != i), inside the box and outside alike. The region is convex, so an element
+///   whose corners all lie in it lies in it too, and the deepest point is the lowest corner.
 /// - Outside the box, beside the edge of faces (i, s_i) and (j, s_j), the field is the distance,
 ///   in the plane of (u, w) = (s_i q_i - h_i, s_j q_j - h_j), to the quadrant u, w <= 0. Over an
 ///   element whose corners lie there (no coordinate beyond the box but those two, on those sides)
@@ -397,6 +397,7 @@ std::optional<SurfacePoint> box_closed_form(const S& shape, const E& element, Co
   (q[0].cwiseAbs() - h).maxCoeff(&i);  // the face nearest the first corner (or that it lies beyond)
   const float s_i = q[0][i] < 0.0f ? -1.0f : 1.0f;
   const bool in_face_region = std::all_of(q.begin(), q.end(), [&](const Vec3& c) {
+    if (s_i * c[i] < 0.0f) return false;  // across the middle, where the opposite face is nearer
     const float beyond_face = s_i * c[i] - h[i];
     for (Eigen::Index j = 0; j < 3; ++j) {
       const float beyond_side = std::abs(c[j]) - h[j];
