@@ -174,6 +174,34 @@ TEST(DeepestPoint, BoxClosedFormsMatchBruteForce) {
   }
 }
 
+// A cylinder's closed form over a cap (a cloth on a round table) against brute force: triangles
+// over the top cap, just inside it, and across the rim, where the descent decides.
+TEST(DeepestPoint, CylinderCapClosedFormMatchesBruteForce) {
+  const Transform placed{Vec3(0.0f, -0.1f, 0.05f), Quat(Eigen::AngleAxisf(0.3f, Vec3(1, 0, 2).normalized())), 1.2f};
+  const Shape shape{Cylinder{0.3f, 0.1f}, placed};
+  std::mt19937 rng(47);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  int on_cap = 0;
+  for (int k = 0; k < 500; ++k) {
+    const Vec3 centre(0.3f * u(rng), 0.1f + 0.02f * u(rng), 0.3f * u(rng));
+    std::array<Vec3, 3> local;
+    for (Vec3& c : local) c = centre + 0.02f * Vec3(u(rng), u(rng), u(rng));
+    const Tri t{placed.to_world(local[0]), placed.to_world(local[1]), placed.to_world(local[2])};
+    const SurfacePoint closed = deepest_point_on_triangle(shape, t.a, t.b, t.c, ContactSettings{});
+    const float brute = brute_force_min_phi(shape, t);
+    const bool within_cap = std::all_of(local.begin(), local.end(), [](const Vec3& c) {
+      const float dr = std::hypot(c.x(), c.z()) - 0.3f;
+      return dr <= 0.0f && c.y() >= 0.0f && c.y() - 0.1f >= dr;
+    });
+    on_cap += within_cap;
+    EXPECT_NEAR(closed.sdf.phi, brute, within_cap ? 3e-6f : 1e-4f) << "triangle " << k;
+    if (within_cap) {
+      EXPECT_EQ(closed.iterations, 0) << "triangle " << k;
+    }
+  }
+  EXPECT_GT(on_cap, 150);
+}
+
 // A capsule's closed form (the point nearest its axis) against brute force, for a thick one and a
 // rod thinner than the triangles, rotated and scaled: faces over it, across it and through it.
 TEST(DeepestPoint, CapsuleClosedFormMatchesBruteForce) {

@@ -8,7 +8,8 @@
 // deepest point of the element in the solid,
 //   closed form where the solid has one (plane: lowest corner; sphere: closest point to the centre;
 //   capsule: closest point to the axis; box and rounded box: the lowest corner over one face's
-//   region, and outside beside one edge the point nearest the edge or a corner),
+//   region, and outside beside one edge the point nearest the edge or a corner; cylinder: the
+//   lowest corner over a cap's region),
 //   projected gradient descent x_{i+1} = P(x_i - alpha grad phi(x_i)) otherwise.
 // Faces are searched before edges: with a closed form, an edge of a face out of contact is culled
 // too (it is part of that face, so no deeper than the face's deepest point).
@@ -35,7 +36,7 @@ struct ContactSettings {
   bool faces = true;             ///< search triangle faces
   bool edges = true;             ///< search mesh edges
   bool vertices = true;          ///< test vertices
-  bool closed_form = true;       ///< use the closed-form deepest point where the solid has one (a plane, a sphere, a capsule; a box where the element lies over one face or beside one edge)
+  bool closed_form = true;       ///< use the closed-form deepest point where the solid has one (a plane, a sphere, a capsule; a box where the element lies over one face or beside one edge, a cylinder over a cap)
   /// Vertices with phi < thickness + vertex_margin are reported too (as found, not yet active): the
   /// `stable` response re-evaluates them on the predicted positions inside the constraint solve.
   /// Faces and edges are found only where they are in contact (tips, below, within the tip band).

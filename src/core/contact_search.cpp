@@ -365,9 +365,12 @@ SurfacePoint lowest_corner(const E& element, CornerSample&& corner_sample) {
 }
 
 /// Boxes (and rounded ones) have a closed form over the elements that lie within one face's
-/// region of the field, or outside beside one edge (box_closed_form).
+/// region of the field, or outside beside one edge (box_closed_form); cylinders over the elements
+/// within a cap's region (cap_closed_form).
 template <class S>
-constexpr bool has_box_regions = std::is_same_v<S, TypedShape<Box>> || std::is_same_v<S, TypedShape<RoundedBox>>;
+constexpr bool has_partial_closed_form = std::is_same_v<S, TypedShape<Box>> ||
+                                         std::is_same_v<S, TypedShape<RoundedBox>> ||
+                                         std::is_same_v<S, TypedShape<Cylinder>>;
 
 /// The deepest point of an element against a box (a rounded box: its inner box, whose field
 /// it offsets by the radius), where the field has a closed form over the whole element; nothing
@@ -458,6 +461,23 @@ std::optional<SurfacePoint> box_closed_form(const S& shape, const E& element, Co
   return SurfacePoint{point, bary, at, 0};
 }
 
+/// The deepest point of an element against a cylinder where its corners all lie in one cap's
+/// region, nothing elsewhere. With local y its axis, radius R, half height h, dr = hypot(x, z) -
+/// R: of the cap on side s the field is s y - h over s y >= 0, dr <= 0, s y - h >= dr, inside the
+/// cylinder and over the cap alike. The region is convex (dr - s y is a convex function), so
+/// the deepest point is the lowest corner: a cloth lying on a round table or a turntable.
+template <class E, class CornerSample>
+std::optional<SurfacePoint> cap_closed_form(const TypedShape<Cylinder>& shape, const E& element,
+                                            CornerSample&& corner_sample) {
+  const float s = shape.to_local(element.a).y() < 0.0f ? -1.0f : 1.0f;
+  for (int k = 0; k < E::corners; ++k) {
+    const Vec3 q = shape.to_local(element.corner(k));
+    const float dr = std::hypot(q.x(), q.z()) - shape.geometry.radius, beyond_cap = s * q.y() - shape.geometry.half_height;
+    if (s * q.y() < 0.0f || dr > 0.0f || beyond_cap < dr) return std::nullopt;
+  }
+  return lowest_corner(element, corner_sample);
+}
+
 /// Deepest point in closed form: a plane is linear, so its minimum over an element is at the lowest
 /// corner; a sphere's phi grows with the distance to its centre, so it is the closest point to it;
 /// a capsule's with the distance to its axis, so it is the point nearest the axis.
@@ -491,9 +511,12 @@ Deepest deepest(const S& shape, const E& element, const ContactSettings& setting
   if constexpr (has_closed_form<S>) {
     if (settings.closed_form) return {closed_form(shape, element)};
   }
-  if constexpr (has_box_regions<S>) {
+  if constexpr (has_partial_closed_form<S>) {
     if (settings.closed_form) {
-      if (const std::optional<SurfacePoint> p = box_closed_form(shape, element, corner_sample)) return {*p};
+      std::optional<SurfacePoint> p;
+      if constexpr (std::is_same_v<S, TypedShape<Cylinder>>) p = cap_closed_form(shape, element, corner_sample);
+      else p = box_closed_form(shape, element, corner_sample);
+      if (p) return {*p};
     }
   }
   return {descend(shape, element, settings, corner_sample, start), true};
