@@ -78,7 +78,7 @@ TEST_F(Bench, JsonHasTheMetricsNamesAndConsistentFigures) {
     EXPECT_NEAR(percent, 100.0, 1e-9);
 
     EXPECT_GT(row["peak_rss_mib"].get<double>(), 0.0);
-    for (const char* counter : {"elements", "culled", "searched", "in_contact", "mean_descent_iterations"})
+    for (const char* counter : {"elements", "culled", "searched", "in_contact", "mean_descent_iterations", "descended", "tips"})
       EXPECT_TRUE(row["contact_search_per_substep"].contains(counter)) << counter;
   }
   std::sort(seen.begin(), seen.end());

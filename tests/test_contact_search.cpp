@@ -454,12 +454,12 @@ struct OneFace {
   ClothTopology topo;
   ContactSettings settings;
   ContactSet set;
+  SearchStats stats;
   OneFace(const Solid& solid, float y, float tip_depth = 0.001f) {
     mesh.positions = {Vec3(0.0f, y, -0.015f), Vec3(-0.015f, y, 0.015f), Vec3(0.015f, y, 0.015f)};
     mesh.triangles = {{0, 1, 2}};
     topo = build_topology(mesh);
     settings.tip_depth = tip_depth;
-    SearchStats stats;
     find_contacts(topo, mesh.positions, std::vector<float>(3, 1.0f), {solid}, settings, set, stats);
   }
 };
@@ -473,6 +473,8 @@ TEST(FindContacts, AFaceOverARidgeBetweenItsCornersIsATip) {
   const OneFace face(blade(), 0.101f);
   ASSERT_NE(face.set.faces.active(0), nullptr) << "1 mm above the ridge: within the thickness";
   ASSERT_EQ(face.set.tip_slots, std::vector<std::size_t>{0});
+  EXPECT_EQ(face.stats.tips, 1u);
+  EXPECT_EQ(face.stats.descended, 3u) << "the face and its two edges across the blade (corners beyond both its sides)";
   const Contact& tip = face.set.tips.contacts[0];
   EXPECT_NEAR(tip.depth, 0.001f, 1e-5f) << "thickness - phi at the face's deepest point";
   EXPECT_TRUE(tip.normal.isApprox(Vec3::UnitY(), 1e-5f)) << tip.normal.transpose();

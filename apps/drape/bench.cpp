@@ -265,7 +265,8 @@ std::optional<SearchPerSubstep> Row::search_per_substep() const {
   return SearchPerSubstep{
       static_cast<double>(search->elements) / substeps, static_cast<double>(search->culled) / substeps,
       static_cast<double>(search->searched) / substeps, static_cast<double>(search->in_contact) / substeps,
-      search->searched ? static_cast<double>(search->descent_iterations) / static_cast<double>(search->searched) : 0.0};
+      search->searched ? static_cast<double>(search->descent_iterations) / static_cast<double>(search->searched) : 0.0,
+      static_cast<double>(search->descended) / substeps, static_cast<double>(search->tips) / substeps};
 }
 
 bool BenchResult::failed() const {
@@ -370,7 +371,9 @@ nlohmann::json bench_json(const BenchPlan& plan, const BenchResult& result) {
                                              {"culled", s->culled},
                                              {"searched", s->searched},
                                              {"in_contact", s->in_contact},
-                                             {"mean_descent_iterations", s->descent_iterations}};
+                                             {"mean_descent_iterations", s->descent_iterations},
+                                             {"descended", s->descended},
+                                             {"tips", s->tips}};
     }
     runs.push_back(std::move(row));
   }

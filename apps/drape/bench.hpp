@@ -103,6 +103,7 @@ struct FrameSplit {
 struct SearchPerSubstep {
   double elements = 0, culled = 0, searched = 0, in_contact = 0;
   double descent_iterations = 0;  ///< mean per searched element
+  double descended = 0, tips = 0;
 };
 
 /// A configuration's runs, pooled.

@@ -142,15 +142,17 @@ void print_result(const bench::BenchPlan& plan, const bench::BenchResult& result
   }
 
   std::printf(
-      "\nContact search per substep (element-solid pairs; descent iterations per searched one), and the "
-      "METRICS.md figures (m):\n");
-  std::vector<std::vector<std::string>> quality{with_key(
-      kKeyHeader, {"culled", "searched", "in contact", "descent its", "jitter_rms", "max_penetration", "max_strain"})};
+      "\nContact search per substep (element-solid pairs; of the searched, those that descended; descent "
+      "iterations per searched one; faces held as tips), and the METRICS.md figures (m):\n");
+  std::vector<std::vector<std::string>> quality{
+      with_key(kKeyHeader, {"culled", "searched", "in contact", "descended", "descent its", "tips", "jitter_rms",
+                            "max_penetration", "max_strain"})};
   for (const Row& r : result.rows) {
     if (!r.error.empty()) continue;
-    std::vector<std::string> search(4, "n/a");
+    std::vector<std::string> search(6, "n/a");
     if (const auto s = r.search_per_substep())
-      search = {number(s->culled), number(s->searched), number(s->in_contact), number(s->descent_iterations)};
+      search = {number(s->culled),    number(s->searched),           number(s->in_contact),
+                number(s->descended), number(s->descent_iterations), number(s->tips)};
     search.insert(search.end(), {number(r.metrics.jitter_rms), number(static_cast<double>(r.metrics.max_penetration)),
                                  number(static_cast<double>(r.metrics.max_strain))});
     quality.push_back(with_key(key(r), search));

@@ -166,6 +166,7 @@ struct SearchStats {
   std::size_t in_contact = 0;  ///< with phi(p) < thickness
   std::size_t descended = 0;   ///< of the searched, faces and edges searched by the projected descent
   std::size_t descent_iterations = 0;  ///< summed over searched elements
+  std::size_t tips = 0;        ///< faces listed as tips (ContactSettings::tip_depth)
 };
 
 /// Searches every enabled element of the cloth at positions x (of inverse masses inv_mass, for the

@@ -857,6 +857,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
   stats.in_contact = totals.in_contact;
   stats.descent_iterations = totals.iterations;
   stats.descended = totals.descended;
+  stats.tips = out.tip_slots.size();
 }
 
 }  // namespace drape

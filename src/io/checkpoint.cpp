@@ -14,7 +14,8 @@ namespace {
 
 constexpr char kMagic[8] = {'d', 'r', 'a', 'p', 'e', 'c', 'k', 'p'};
 /// Bumped whenever the layout changes: a checkpoint of another version is refused, never misread.
-constexpr std::uint32_t kVersion = 3;  // 2: the stepper's carry-over; 3: its previous clearance
+// 2: the stepper's carry-over; 3: its previous clearance; 4: the search's descended and tips counts
+constexpr std::uint32_t kVersion = 4;
 
 class Writer {
  public:
@@ -41,7 +42,7 @@ class Writer {
     bytes_ += s;
   }
   void search(const SearchStats& s) {
-    for (const std::size_t n : {s.elements, s.culled, s.searched, s.in_contact, s.descent_iterations})
+    for (const std::size_t n : {s.elements, s.culled, s.searched, s.in_contact, s.descent_iterations, s.descended, s.tips})
       value(std::uint64_t{n});
   }
   const std::string& bytes() const { return bytes_; }
@@ -90,7 +91,7 @@ class Reader {
   }
   SearchStats search() {
     SearchStats s;
-    for (std::size_t* n : {&s.elements, &s.culled, &s.searched, &s.in_contact, &s.descent_iterations})
+    for (std::size_t* n : {&s.elements, &s.culled, &s.searched, &s.in_contact, &s.descent_iterations, &s.descended, &s.tips})
       *n = static_cast<std::size_t>(value<std::uint64_t>());
     return s;
   }

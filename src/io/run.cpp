@@ -209,6 +209,8 @@ void add(SearchStats& total, const SearchStats& s) {
   total.searched += s.searched;
   total.in_contact += s.in_contact;
   total.descent_iterations += s.descent_iterations;
+  total.descended += s.descended;
+  total.tips += s.tips;
 }
 
 }  // namespace
@@ -349,6 +351,8 @@ RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpo
         {"culled", static_cast<double>(result.search.culled) / substeps_run},
         {"searched", static_cast<double>(result.search.searched) / substeps_run},
         {"in_contact", static_cast<double>(result.search.in_contact) / substeps_run},
+        {"descended", static_cast<double>(result.search.descended) / substeps_run},
+        {"tips", static_cast<double>(result.search.tips) / substeps_run},
         {"mean_descent_iterations",
          result.search.searched ? static_cast<double>(result.search.descent_iterations) /
                                       static_cast<double>(result.search.searched)
