@@ -202,6 +202,24 @@ TEST(DeepestPoint, CylinderCapClosedFormMatchesBruteForce) {
   EXPECT_GT(on_cap, 150);
 }
 
+// A grid cloth over a table's edge: faces with a side along the edge, whose corners then share
+// their distances across it (the closed form's plane sees a segment, not a triangle).
+TEST(DeepestPoint, BoxClosedFormOverAnEdgeAlongTheCloth) {
+  const Shape table{Box{Vec3(0.3f, 0.05f, 0.3f)}, {}};
+  std::mt19937 rng(53);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int k = 0; k < 200; ++k) {
+    const float z = 0.2f * u(rng), side = 0.015f;
+    const Vec3 a(0.3f + 0.01f * u(rng), 0.05f + 0.01f * u(rng), z), b(a.x(), a.y(), z + side);
+    const Vec3 c(0.3f + 0.015f * u(rng), 0.05f + 0.01f * u(rng), z + 0.5f * side);
+    for (const Tri& t : {Tri{a, b, c}, Tri{c, a, b}}) {
+      const float brute = brute_force_min_phi(table, t);
+      EXPECT_NEAR(deepest_point_on_triangle(table, t.a, t.b, t.c, ContactSettings{}).sdf.phi, brute, brute > 1e-5f ? 3e-6f : 1e-4f)
+          << "triangle " << k;
+    }
+  }
+}
+
 // A capsule's closed form (the point nearest its axis) against brute force, for a thick one and a
 // rod thinner than the triangles, rotated and scaled: faces over it, across it and through it.
 TEST(DeepestPoint, CapsuleClosedFormMatchesBruteForce) {
