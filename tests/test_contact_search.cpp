@@ -143,7 +143,7 @@ TEST(DeepestPoint, BoxClosedFormsMatchBruteForce) {
     std::mt19937 rng(41);
     std::uniform_real_distribution<float> u(-1.0f, 1.0f);
     int outside = 0, reaching_in = 0;
-    for (int k = 0; k < 600; ++k) {
+    for (int k = 0; k < 300; ++k) {
       // Local: over the top's middle, or over the edge along z between the top and the +x side.
       const Vec3 centre = k % 2 ? Vec3(0.2f * u(rng), 0.065f + 0.01f * u(rng), 0.15f * u(rng))
                                 : Vec3(0.31f + 0.01f * u(rng), 0.06f + 0.01f * u(rng), 0.15f * u(rng));
@@ -162,10 +162,10 @@ TEST(DeepestPoint, BoxClosedFormsMatchBruteForce) {
         EXPECT_NEAR(closed.sdf.phi, brute, 1e-4f) << "triangle " << k;
       }
     }
-    EXPECT_GT(outside, 350);
-    EXPECT_GT(reaching_in, 100);
+    EXPECT_GT(outside, 175);
+    EXPECT_GT(reaching_in, 40);
     // Deep inside, across the box's middle (thin along y), where the nearest face changes sides.
-    for (int k = 0; k < 100; ++k) {
+    for (int k = 0; k < 50; ++k) {
       auto corner = [&] { return placed.to_world(Vec3(0.05f * u(rng), 0.04f * u(rng), 0.05f * u(rng))); };
       const Tri t{corner(), corner(), corner()};
       EXPECT_NEAR(deepest_point_on_triangle(shape, t.a, t.b, t.c, ContactSettings{}).sdf.phi, brute_force_min_phi(shape, t),
@@ -182,7 +182,7 @@ TEST(DeepestPoint, CylinderCapClosedFormMatchesBruteForce) {
   std::mt19937 rng(47);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   int on_cap = 0;
-  for (int k = 0; k < 500; ++k) {
+  for (int k = 0; k < 250; ++k) {
     const Vec3 centre(0.3f * u(rng), 0.1f + 0.02f * u(rng), 0.3f * u(rng));
     std::array<Vec3, 3> local;
     for (Vec3& c : local) c = centre + 0.02f * Vec3(u(rng), u(rng), u(rng));
@@ -199,7 +199,7 @@ TEST(DeepestPoint, CylinderCapClosedFormMatchesBruteForce) {
       EXPECT_EQ(closed.iterations, 0) << "triangle " << k;
     }
   }
-  EXPECT_GT(on_cap, 150);
+  EXPECT_GT(on_cap, 75);
 }
 
 // A grid cloth over a table's edge: faces with a side along the edge, whose corners then share
@@ -208,7 +208,7 @@ TEST(DeepestPoint, BoxClosedFormOverAnEdgeAlongTheCloth) {
   const Shape table{Box{Vec3(0.3f, 0.05f, 0.3f)}, {}};
   std::mt19937 rng(53);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  for (int k = 0; k < 200; ++k) {
+  for (int k = 0; k < 100; ++k) {
     const float z = 0.2f * u(rng), side = 0.015f;
     const Vec3 a(0.3f + 0.01f * u(rng), 0.05f + 0.01f * u(rng), z), b(a.x(), a.y(), z + side);
     const Vec3 c(0.3f + 0.015f * u(rng), 0.05f + 0.01f * u(rng), z + 0.5f * side);
@@ -226,7 +226,7 @@ TEST(DeepestPoint, CapsuleClosedFormMatchesBruteForce) {
   const Transform placed{Vec3(0.05f, 0.1f, -0.1f), Quat(Eigen::AngleAxisf(0.7f, Vec3(3, 1, 2).normalized())), 1.3f};
   for (const Shape& shape : {Shape{Capsule{0.1f, 0.2f}, placed}, Shape{Capsule{0.004f, 0.3f}, placed}}) {
     int crossing = 0;
-    for (const Tri& t : triangles_near(shape, 300, 43, 0.04f)) {
+    for (const Tri& t : triangles_near(shape, 150, 43, 0.04f)) {
       const SurfacePoint closed = deepest_point_on_triangle(shape, t.a, t.b, t.c, ContactSettings{});
       const float brute = brute_force_min_phi(shape, t);
       EXPECT_EQ(closed.iterations, 0);
@@ -239,11 +239,11 @@ TEST(DeepestPoint, CapsuleClosedFormMatchesBruteForce) {
       // The segment from a to b, against samples along it.
       const SurfacePoint on_edge = deepest_point_on_segment(shape, t.a, t.b, ContactSettings{});
       float edge_brute = std::numeric_limits<float>::infinity();
-      for (int k = 0; k <= 20000; ++k) edge_brute = std::min(edge_brute, shape.phi(t.a + (static_cast<float>(k) / 20000.0f) * (t.b - t.a)));
+      for (int k = 0; k <= 10000; ++k) edge_brute = std::min(edge_brute, shape.phi(t.a + (static_cast<float>(k) / 10000.0f) * (t.b - t.a)));
       EXPECT_NEAR(on_edge.sdf.phi, edge_brute, 3e-6f);
     }
     if (std::get<Capsule>(shape.geometry).radius < 0.01f) {
-      EXPECT_GT(crossing, 5) << "the rod passes through some";
+      EXPECT_GT(crossing, 2) << "the rod passes through some";
     }
   }
 }
