@@ -469,9 +469,10 @@ std::optional<SurfacePoint> box_closed_form(const S& shape, const E& element, Co
 template <class E, class CornerSample>
 std::optional<SurfacePoint> cap_closed_form(const TypedShape<Cylinder>& shape, const E& element,
                                             CornerSample&& corner_sample) {
-  const float s = shape.to_local(element.a).y() < 0.0f ? -1.0f : 1.0f;
+  float s = 1.0f;  // the side of the first corner
   for (int k = 0; k < E::corners; ++k) {
     const Vec3 q = shape.to_local(element.corner(k));
+    if (k == 0 && q.y() < 0.0f) s = -1.0f;
     const float dr = std::hypot(q.x(), q.z()) - shape.geometry.radius, beyond_cap = s * q.y() - shape.geometry.half_height;
     if (s * q.y() < 0.0f || dr > 0.0f || beyond_cap < dr) return std::nullopt;
   }
@@ -479,12 +480,13 @@ std::optional<SurfacePoint> cap_closed_form(const TypedShape<Cylinder>& shape, c
 }
 
 /// Deepest point in closed form: a plane is linear, so its minimum over an element is at the lowest
-/// corner; a sphere's phi grows with the distance to its centre, so it is the closest point to it;
-/// a capsule's with the distance to its axis, so it is the point nearest the axis.
-template <class S, class E>
-[[gnu::always_inline]] inline SurfacePoint closed_form(const S& shape, const E& element) {
+/// corner (by the corners' samples, corner_sample(k)); a sphere's phi grows with the distance to
+/// its centre, so it is the closest point to it; a capsule's with the distance to its axis, so it
+/// is the point nearest the axis.
+template <class S, class E, class CornerSample>
+[[gnu::always_inline]] inline SurfacePoint closed_form(const S& shape, const E& element, CornerSample&& corner_sample) {
   if constexpr (std::is_same_v<S, TypedShape<Plane>>) {
-    return lowest_corner(element, sampled_corners(shape, element));
+    return lowest_corner(element, corner_sample);
   } else if constexpr (std::is_same_v<S, TypedShape<Capsule>>) {
     const Vec3 half_axis = (shape.transform.scale * shape.geometry.half_length) * shape.axes[1];
     Vec3 bary;
@@ -509,7 +511,7 @@ template <class S, class E, class CornerSample>
 Deepest deepest(const S& shape, const E& element, const ContactSettings& settings, CornerSample&& corner_sample,
                 const Vec3* start = nullptr) {
   if constexpr (has_closed_form<S>) {
-    if (settings.closed_form) return {closed_form(shape, element)};
+    if (settings.closed_form) return {closed_form(shape, element, corner_sample)};
   }
   if constexpr (has_partial_closed_form<S>) {
     if (settings.closed_form) {
@@ -805,11 +807,13 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
       // solid): shorter chunks, so that the threads finish together on a small cloth too.
       const std::size_t grain = by_descent ? 64 : 512;
       // With tips, the faces are searched out to the tip band, and listed in contact within the
-      // thickness as without. A capsule's closed form is exact, but a capsule thinner than the
-      // triangles (a rod, a limb under a coarse garment) pokes between a face's corners as a
-      // mesh's ear does: it lists tips too. On a plane there are none; the sphere's four-lane
-      // search lists none (docs/contact.md).
-      const bool with_tips = (by_descent || std::is_same_v<S, TypedShape<Capsule>>) && settings.tip_depth > 0.0f;
+      // thickness as without. Every solid lists them but where the plane's and the sphere's closed
+      // forms run: a plane has no part sharper than the triangles, and the sphere's four-lane
+      // search lists none (docs/contact.md). A capsule's closed form is exact, but a capsule
+      // thinner than the triangles (a rod, a limb under a coarse garment) pokes between a face's
+      // corners as a mesh's ear does.
+      constexpr bool plane_or_sphere = std::is_same_v<S, TypedShape<Plane>> || std::is_same_v<S, TypedShape<Sphere>>;
+      const bool with_tips = settings.tip_depth > 0.0f && !(settings.closed_form && plane_or_sphere);
       const float face_band = with_tips ? settings.tip_band() : settings.thickness;
       SlotState* tip_state = out.tips.state.data() + s * nf;
       Contact* tips = out.tips.contacts.data() + s * nf;
