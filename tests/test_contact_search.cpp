@@ -6,6 +6,7 @@
 
 #include <random>
 #include <set>
+#include <tuple>
 
 using namespace drape;
 
@@ -537,4 +538,60 @@ TEST(FindContacts, NoTipWhereTheFieldIsLinearOverTheFaceOrTipsAreOff) {
   EXPECT_TRUE(off.set.tip_slots.empty());
   EXPECT_EQ(off.set.tips.size(), 0u) << "no slots when tips are not asked for";
   EXPECT_GT(off.set.clearance[0], 0.012f) << "the corners' own phi";
+}
+
+// ContactSettings::warm_start: a search given where the one before ended its descents starts each
+// face and edge also from there. A sheet pressed into a sphere, searched by descent (the sphere's
+// field has one minimum over each element, so every start ends at the same point), then moved by
+// a fraction of a millimetre as in a substep: warm, the search finds the contacts the cold search
+// finds, as deep, in fewer iterations; with warm_start off the starts change nothing to the bit.
+TEST(FindContacts, WarmStartFindsTheColdContactsInFewerIterations) {
+  SearchedSheet before(0.23f);
+  ContactSettings settings = descent_only();
+  const std::vector<float> inv_mass(before.mesh.positions.size(), 1.0f);
+  find_contacts(before.topo, before.mesh.positions, inv_mass, before.solids, settings, before.set, before.stats);
+  std::size_t ends = 0;
+  for (std::size_t f = 0; f < before.topo.triangles.size(); ++f) {
+    const bool has_end = start_at(before.set.starts.faces[f]) != nullptr;
+    EXPECT_EQ(has_end, before.set.faces.state[f] != SlotState::Culled) << "face " << f;
+    ends += has_end;
+  }
+  ASSERT_GT(ends, 100u);  // 224 when written
+
+  std::vector<Vec3> moved = before.mesh.positions;
+  for (std::size_t i = 0; i < moved.size(); ++i) {
+    const float phase = 0.7f * static_cast<float>(i);
+    moved[i] += 3e-4f * Vec3(std::sin(phase), -1.0f, std::cos(phase));
+  }
+  auto search = [&](const ContactSettings& s, const DescentStarts* warm, SearchStats& stats) {
+    ContactSet set;
+    find_contacts(before.topo, moved, inv_mass, before.solids, s, set, stats, warm);
+    return set;
+  };
+  SearchStats cold_stats, warm_stats, off_stats;
+  const ContactSet cold = search(settings, nullptr, cold_stats);
+  const ContactSet warm = search(settings, &before.set.starts, warm_stats);
+  ContactSettings off = settings;
+  off.warm_start = false;
+  const ContactSet ignored = search(off, &before.set.starts, off_stats);
+
+  int found = 0;
+  for (const auto& [kind, c, w, i] : {std::tuple{"face", &cold.faces, &warm.faces, &ignored.faces},
+                                     std::tuple{"edge", &cold.edges, &warm.edges, &ignored.edges}}) {
+    for (std::size_t e = 0; e < c->size(); ++e) {
+      ASSERT_EQ(c->state[e], w->state[e]) << kind << " " << e;
+      ASSERT_EQ(c->state[e], i->state[e]) << kind << " " << e;
+      if (!c->found(e)) continue;
+      ++found;
+      EXPECT_NEAR(w->contacts[e].depth, c->contacts[e].depth, 1e-6f) << kind << " " << e;
+      EXPECT_EQ(i->contacts[e].depth, c->contacts[e].depth) << kind << " " << e << ": warm_start off";
+      EXPECT_EQ(i->contacts[e].point, c->contacts[e].point) << kind << " " << e << ": warm_start off";
+    }
+  }
+  EXPECT_GT(found, 80);  // 111 when written
+  EXPECT_EQ(off_stats.descent_iterations, cold_stats.descent_iterations);
+  // 64 against 135 when written
+  EXPECT_LT(static_cast<double>(warm_stats.descent_iterations), 0.6 * static_cast<double>(cold_stats.descent_iterations))
+      << "warm " << warm_stats.descent_iterations << " against cold " << cold_stats.descent_iterations
+      << " iterations over " << cold_stats.searched << " elements searched";
 }

@@ -273,16 +273,19 @@ io::RunOptions writing_to(const fs::path& dir) {
   return options;
 }
 
-// The stepper's own state goes into the checkpoint too: its clock (a moving solid is placed by it)
-// and, for `stable`, the last search's contacts, which the next substep's solve projects.
+// The stepper's own state goes into the checkpoint too: its clock (a moving solid is placed by it),
+// for `stable`, the last search's contacts, which the next substep's solve projects, and where the
+// descents of the search before ended (the sphere searched by descent), which the next starts from.
 TEST_F(Robustness, AnInterruptedRunResumesToTheSameBits) {
   const io::Scene sphere = small_scene({});
   const io::Scene stable = small_scene({"method=stable", "cloth.resolution=32", "cloth.translation=[0,0.26,0]"});
+  const io::Scene descent = small_scene({"contact.closed_form=false", "cloth.translation=[0,0.26,0]"});
   const io::Scene rising = io::load_scene(std::string(DRAPE_SOURCE_DIR) + "/scenes/rising_plane.json",
                                           {"cloth.resolution=12", "cloth.translation=[0,-0.27,0]", "duration=null",
                                            "frames=20", "metrics.window=[0.05, 0.2]", "metrics.penetration_after=0.05"});
-  for (const io::Scene* scene : {&sphere, &stable, &rising}) {
-    const std::string name = scene->name + "_" + std::string(drape::to_string(scene->step.method));
+  for (const io::Scene* scene : {&sphere, &stable, &rising, &descent}) {
+    const std::string name = scene->name + "_" + std::string(drape::to_string(scene->step.method)) +
+                             (scene->step.contact.closed_form ? "" : "_descent");
     SCOPED_TRACE(name);
     const fs::path whole = dir_ / (name + "_whole"), parts = dir_ / (name + "_parts");
     io::run_scene(*scene, writing_to(whole));

@@ -216,7 +216,7 @@ TEST(Defaults, AnEmptyDocumentIsTheDocumentedDefaults) {
   EXPECT_FLOAT_EQ(scene.step.contact.descent_step, 1.0f);
   EXPECT_FLOAT_EQ(scene.step.contact.descent_tolerance, 1e-7f);
   EXPECT_TRUE(scene.step.contact.faces && scene.step.contact.edges && scene.step.contact.vertices &&
-              scene.step.contact.closed_form);
+              scene.step.contact.closed_form && scene.step.contact.warm_start);
   EXPECT_DOUBLE_EQ(scene.metrics.penetration_after, 0.5);
   EXPECT_DOUBLE_EQ(scene.metrics.window_begin, 1.5);
   EXPECT_DOUBLE_EQ(scene.metrics.window_end, 3.0);

@@ -15,6 +15,8 @@
 // too (it is part of that face, so no deeper than the face's deepest point).
 // The descent never increases phi: a step that would is shortened (backtracking) until it does not,
 // since with alpha = 1 m the plain step overshoots on solids smaller than about a metre.
+// Each descent starts from the deepest of the element's corners, its centroid and (warm start) the
+// point where the search before left it, so a cloth that moved little takes a step or two.
 // Each contact found carries its PBD projection split over the element's corners (corner_pushes,
 // eq. 2-4), computed here where the element's corners are at hand: the response gathers them.
 #include <drape/cloth.hpp>
@@ -37,6 +39,10 @@ struct ContactSettings {
   bool edges = true;             ///< search mesh edges
   bool vertices = true;          ///< test vertices
   bool closed_form = true;       ///< use the closed-form deepest point where the solid has one (a plane, a sphere, a capsule; a box where the element lies over one face or beside one edge, a cylinder over a cap)
+  /// Start each face's and edge's descent also from the deepest point the search before found
+  /// on it (DescentStarts): the cloth moves little in a substep, so the descent there is mostly
+  /// done, and it keeps to the same local minimum from one substep to the next.
+  bool warm_start = true;
   /// Vertices with phi < thickness + vertex_margin are reported too (as found, not yet active): the
   /// `stable` response re-evaluates them on the predicted positions inside the constraint solve.
   /// Faces and edges are found only where they are in contact (tips, below, within the tip band).
@@ -138,6 +144,18 @@ struct ContactSlots {
   }
 };
 
+/// Where the descents of one search ended, for the next to start from (ContactSettings::warm_start):
+/// per slot (as ContactSet::faces and edges), the barycentric weights of the deepest point the
+/// latest descent there found, or kNoStart where none ever ran. A slot this search did not descend
+/// on (culled, or a closed form) keeps what it held: a start is only one more candidate, so the
+/// elements that never descend store nothing.
+struct DescentStarts {
+  std::vector<Vec3> faces, edges;
+};
+inline const Vec3 kNoStart = Vec3::Constant(-1.0f);
+/// The weights of a start, or nullptr for kNoStart (weights a rounding below 0 still count).
+inline const Vec3* start_at(const Vec3& weights) { return weights.x() < -0.5f ? nullptr : &weights; }
+
 /// The result of one search.
 struct ContactSet {
   ContactSlots faces, edges, vertices;
@@ -157,6 +175,7 @@ struct ContactSet {
   /// `clearance`: the tip holds them up as a contact holds a vertex.
   ContactSlots tips;
   std::vector<std::size_t> tip_slots;  ///< the slots of `tips` found, in order
+  DescentStarts starts;  ///< where this search's descents ended
 };
 
 struct SearchStats {
@@ -171,9 +190,10 @@ struct SearchStats {
 
 /// Searches every enabled element of the cloth at positions x (of inverse masses inv_mass, for the
 /// contacts' pushes) against every solid, in parallel. out is resized once and reused: no
-/// allocation after the first call.
+/// allocation after the first call. `warm`: where the search before ended its descents (its
+/// ContactSet::starts, for the same cloth and solids; ignored unless settings.warm_start).
 void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::span<const float> inv_mass,
                    const std::vector<Solid>& solids, const ContactSettings& settings, ContactSet& out,
-                   SearchStats& stats);
+                   SearchStats& stats, const DescentStarts* warm = nullptr);
 
 }  // namespace drape

@@ -102,6 +102,7 @@ struct StepperCarry {
   double time = 0.0;
   float vertex_margin = 0.0f;
   std::vector<float> previous_clearance;  ///< the search's before the last (the support's, below)
+  DescentStarts descent_starts;           ///< where the last search's descents started from
 };
 
 /// Wall time and work of the last substep, by phase (the Speed issue's split).
@@ -131,7 +132,7 @@ class Stepper {
   static constexpr std::size_t kSharedDescents = 1024;
 
   /// What the next substep takes from the last one, besides `state` (for checkpoints).
-  StepperCarry carry() const { return {time_, vertex_margin_, previous_clearance_}; }
+  StepperCarry carry() const { return {time_, vertex_margin_, previous_clearance_, previous_starts_}; }
   /// Takes a new stepper to where the one that returned `carry` stood, its cloth at `state`: the
   /// clock and the solids' placements then, and the last search done again on state.x (the
   /// response since changed only velocities), so the next substep is the one it would have run.
@@ -179,6 +180,7 @@ class Stepper {
   PassScratch pass_scratch_;       ///< where they project
   std::vector<float> supported_inv_mass_;  ///< the hierarchy's inverse masses with the solids' support
   std::vector<float> previous_clearance_;  ///< ContactSet::clearance of the search before the last
+  DescentStarts previous_starts_;          ///< ContactSet::starts of the search before the last: the last one's warm starts
   ContactSet contacts_;
   std::vector<VertexCorrection> corrections_;
   VertexMasses damping_masses_;  ///< the damping's weights, kept while the inverse masses stay

@@ -168,9 +168,17 @@ Vec3 shortest_in_hull(std::span<const Vec3> g) {
                        : project_on_triangle(Vec3::Zero(), g[0], g[1], g[2], unused);
 }
 
+/// Where a descent starts, as barycentric weights over the element's corners.
+struct DescentStart {
+  /// The element's deepest point in the search before (or kNoStart): a candidate besides the usual.
+  /// Read only where the descent runs: the culled elements and the closed forms never load it.
+  const Vec3* warm = nullptr;
+  const Vec3* only = nullptr;  ///< the one point to start from
+};
+
 /// Projected gradient descent x <- P(x - step grad phi(x)) with a backtracking line search; phi never increases.
 /// Starts from the deepest of the corners and the centroid, so it is never worse than a vertex test,
-/// or, given `start` (barycentric weights), from that point alone.
+/// and of start.warm where given; or, given start.only, from that point alone.
 /// corner_sample(k) is the field at corner k (the search has it from its vertex pass).
 /// Flattened: everything it calls within this file inlined. GCC left Eigen's small vector
 /// expressions (the line search's steps, the projections' sums) as calls, each result through the
@@ -178,15 +186,24 @@ Vec3 shortest_in_hull(std::span<const Vec3> g) {
 template <class S, class E, class CornerSample>
 [[gnu::noinline, DRAPE_FLATTEN]] SurfacePoint descend(const S& shape, const E& element,
                                                      const ContactSettings& settings, CornerSample&& corner_sample,
-                                                     const Vec3* start = nullptr) {
-  SurfacePoint best;
-  if (start) {
+                                                     DescentStart start = {}) {
+  auto at = [&](const Vec3& weights) {
     Vec3 point = Vec3::Zero();
-    for (int k = 0; k < E::corners; ++k) point += (*start)[k] * element.corner(k);
-    best = {point, *start, shape.sample(point), 0};
+    for (int k = 0; k < E::corners; ++k) point += weights[k] * element.corner(k);
+    return SurfacePoint{point, weights, shape.sample(point), 0};
+  };
+  SurfacePoint best;
+  if (start.only) {
+    best = at(*start.only);
   } else {
     best = {element.centroid(), Vec3::Constant(1.0f / E::corners), shape.sample(element.centroid()), 0};
     if constexpr (E::corners == 2) best.bary.z() = 0.0f;
+    if (const Vec3* weights = start.warm ? start_at(*start.warm) : nullptr) {
+      // Before the corners, so that a corner as deep as the point the last descent found does not
+      // move the start away from it.
+      const SurfacePoint last = at(*weights);
+      if (last.sdf.phi <= best.sdf.phi) best = last;
+    }
     for (int k = 0; k < E::corners; ++k) {
       const SdfSample s = corner_sample(k);
       if (s.phi < best.sdf.phi) best = {element.corner(k), corner_weights(k), s, 0};
@@ -506,10 +523,10 @@ struct Deepest {
   bool descended = false;
 };
 
-/// Where the descent runs, it starts from `start` (barycentric weights) if given, as descend().
+/// Where the descent runs, it starts from `start`, as descend().
 template <class S, class E, class CornerSample>
 Deepest deepest(const S& shape, const E& element, const ContactSettings& settings, CornerSample&& corner_sample,
-                const Vec3* start = nullptr) {
+                DescentStart start = {}) {
   if constexpr (has_closed_form<S>) {
     if (settings.closed_form) return {closed_form(shape, element, corner_sample)};
   }
@@ -554,12 +571,15 @@ template <std::size_t K>
 }
 
 /// Searches one element (unless `culled`: its bounding spheres are beyond the contact band); when
-/// it is found, its contact is written to `out`.
+/// it is found, its contact is written to `out`. Its descent starts also from `warm` (as
+/// DescentStart::warm), and where one ran, where it ended is written to `ends`.
 template <class S, class E, class CornerSample, std::size_t K>
 ElementResult search_element(const S& shape, const E& element, bool culled, const ContactSettings& settings,
-                             CornerSample&& corner_sample, const std::array<float, K>& inv_mass, Contact& out) {
+                             CornerSample&& corner_sample, const std::array<float, K>& inv_mass, Contact& out,
+                             const Vec3* warm, Vec3& ends) {
   if (culled) return {SlotState::Culled};
-  const Deepest d = deepest(shape, element, settings, corner_sample);
+  const Deepest d = deepest(shape, element, settings, corner_sample, {.warm = warm});
+  if (d.descended) ends = d.point.bary;
   ElementResult r = settle(d.point, settings.thickness, inv_mass, out);
   r.descended = d.descended;
   return r;
@@ -710,13 +730,13 @@ SurfacePoint deepest_point_on_triangle_from(const Shape& shape, const Vec3& a, c
                                             const Vec3& start, const ContactSettings& settings) {
   return shape.visit([&](const auto& typed) {
     const TriangleElement element{a, b, c};
-    return deepest(typed, element, settings, sampled_corners(typed, element), &start).point;
+    return deepest(typed, element, settings, sampled_corners(typed, element), {.only = &start}).point;
   });
 }
 
 void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::span<const float> inv_mass,
                    const std::vector<Solid>& solids, const ContactSettings& settings, ContactSet& out,
-                   SearchStats& stats) {
+                   SearchStats& stats, const DescentStarts* warm) {
   const std::size_t nf = settings.faces ? topology.triangles.size() : 0;
   const std::size_t ne = settings.edges ? topology.edges.size() : 0;
   const std::size_t nv = settings.vertices ? topology.vertex_count : 0;
@@ -727,6 +747,10 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
   out.vertices.resize(nv * ns);
   out.tips.resize(settings.tip_depth > 0.0f ? nf * ns : 0);
   std::fill(out.tips.state.begin(), out.tips.state.end(), SlotState::Culled);
+  out.starts.faces.resize(nf * ns, kNoStart);
+  out.starts.edges.resize(ne * ns, kNoStart);
+  const bool warm_faces = settings.warm_start && warm && warm->faces.size() == nf * ns;
+  const bool warm_edges = settings.warm_start && warm && warm->edges.size() == ne * ns;
 
   out.vertex_phi.resize(topology.vertex_count);
   out.vertex_grad.resize(topology.vertex_count);
@@ -817,13 +841,19 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
       const float face_band = with_tips ? settings.tip_band() : settings.thickness;
       SlotState* tip_state = out.tips.state.data() + s * nf;
       Contact* tips = out.tips.contacts.data() + s * nf;
+      Vec3* face_ends = out.starts.faces.data() + s * nf;
+      Vec3* edge_ends = out.starts.edges.data() + s * ne;
+      const Vec3* face_starts = warm_faces ? warm->faces.data() + s * nf : nullptr;
+      const Vec3* edge_starts = warm_edges ? warm->edges.data() + s * ne : nullptr;
       parallel_elements(nf, grain, [&](std::size_t f) {
         const Triangle& t = topology.triangles[f];
         if (face_beyond_band(f, face_band)) {
           face_state[f] = SlotState::Culled;
           return ElementResult{SlotState::Culled};
         }
-        const auto [point, descended] = deepest(shape, face_of(t), settings, corner_of(t));
+        const auto [point, descended] =
+            deepest(shape, face_of(t), settings, corner_of(t), {.warm = face_starts ? face_starts + f : nullptr});
+        if (descended) face_ends[f] = point.bary;
         ElementResult r = settle(point, settings.thickness, corner_masses(inv_mass, t), faces[f]);
         r.descended = descended;
         face_state[f] = r.state;
@@ -840,8 +870,9 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
       }, totals);
       parallel_elements(ne, grain, [&](std::size_t e) {
         const Edge& ed = topology.edges[e];
-        const ElementResult r = search_element(shape, edge_of(ed), edge_beyond(e), settings, corner_of(ed),
-                                               corner_masses(inv_mass, ed), edges[e]);
+        const ElementResult r =
+            search_element(shape, edge_of(ed), edge_beyond(e), settings, corner_of(ed), corner_masses(inv_mass, ed),
+                           edges[e], edge_starts ? edge_starts + e : nullptr, edge_ends[e]);
         edge_state[e] = r.state;
         if (r.state == SlotState::Found) touch_edge(ed);
         return r;

@@ -187,6 +187,7 @@ void Stepper::advance(ClothState& s) {
   t0 = Clock::now();
   vertex_margin_ = stable ? speculative_margin(s) : 0.0f;
   std::swap(previous_clearance_, contacts_.clearance);  // the search overwrites the older one
+  std::swap(previous_starts_, contacts_.starts);  // the search starts from those and overwrites the older ones
   search_contacts(s);
   stats_.search_s = seconds_since(t0);
 
@@ -200,7 +201,9 @@ void Stepper::search_contacts(const ClothState& s) {
   ContactSettings search = settings_.contact;
   search.vertex_margin = vertex_margin_;
   search.tip_depth = settings_.tip_depth_in_use();
-  auto find = [&] { find_contacts(topology_, s.x, s.inv_mass, solids_, search, contacts_, stats_.search); };
+  auto find = [&] {
+    find_contacts(topology_, s.x, s.inv_mass, solids_, search, contacts_, stats_.search, &previous_starts_);
+  };
   // A small cloth's substep runs on this thread alone (substep()), but where the last search
   // descended on many elements (a microsecond or so each), the next is shared by every thread
   // allowed: the bunny's at N = 32 is most of its frame. Under that, waking the other thread
@@ -215,6 +218,7 @@ void Stepper::resume(const ClothState& state, const StepperCarry& carry) {
   time_ = carry.time;
   vertex_margin_ = carry.vertex_margin;
   previous_clearance_ = carry.previous_clearance;
+  previous_starts_ = carry.descent_starts;
   place_solids();
   search_contacts(state);
 }

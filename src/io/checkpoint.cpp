@@ -14,8 +14,9 @@ namespace {
 
 constexpr char kMagic[8] = {'d', 'r', 'a', 'p', 'e', 'c', 'k', 'p'};
 /// Bumped whenever the layout changes: a checkpoint of another version is refused, never misread.
-// 2: the stepper's carry-over; 3: its previous clearance; 4: the search's descended and tips counts
-constexpr std::uint32_t kVersion = 4;
+// 2: the stepper's carry-over; 3: its previous clearance; 4: the search's descended and tips counts;
+// 5: the descents' warm starts
+constexpr std::uint32_t kVersion = 5;
 
 class Writer {
  public:
@@ -134,6 +135,8 @@ void write_checkpoint(const fs::path& file, const Checkpoint& c) {
   w.value(c.stepper.time);
   w.value(c.stepper.vertex_margin);
   w.values(c.stepper.previous_clearance);
+  w.values(c.stepper.descent_starts.faces);
+  w.values(c.stepper.descent_starts.edges);
   const MetricsRecorder::Progress& m = c.metrics;
   w.values(m.previous_x);
   w.values(m.previous_phi);
@@ -174,6 +177,8 @@ Checkpoint read_checkpoint(const fs::path& file) {
   c.stepper.time = r.value<double>();
   c.stepper.vertex_margin = r.value<float>();
   c.stepper.previous_clearance = r.values<float>();
+  c.stepper.descent_starts.faces = r.values<Vec3>();
+  c.stepper.descent_starts.edges = r.values<Vec3>();
   MetricsRecorder::Progress& m = c.metrics;
   m.previous_x = r.values<Vec3>();
   m.previous_phi = r.values<float>();

@@ -756,7 +756,7 @@ void place_above(const Checker& check, const ClothAbove& above, Scene& scene) {
 ContactSettings read_contact(const Object& root) {
   const Object o = root.member("contact");
   o.allow({"thickness", "descent_iterations", "descent_step", "descent_tolerance", "faces", "edges", "vertices",
-           "closed_form"});
+           "closed_form", "warm_start"});
   ContactSettings c;
   c.thickness = o.real("thickness", c.thickness, at_least(0.0));
   c.descent_iterations = o.integer("descent_iterations", c.descent_iterations, at_least(0.0));
@@ -766,6 +766,7 @@ ContactSettings read_contact(const Object& root) {
   c.edges = o.boolean("edges", c.edges);
   c.vertices = o.boolean("vertices", c.vertices);
   c.closed_form = o.boolean("closed_form", c.closed_form);
+  c.warm_start = o.boolean("warm_start", c.warm_start);
   return c;
 }
 
