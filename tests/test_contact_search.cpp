@@ -113,6 +113,34 @@ TEST_P(DeepestPoint, DescentNeverIncreasesPhi) {
   }
 }
 
+// A descent that starts where an earlier one ended (the search's warm starts, the tips inside the
+// solve) takes short steps first and lengthens them while they improve: after the triangle moved
+// by 0.3 mm, as in a substep, and by 1 cm, as in a fast one, it still finds brute force's depth.
+// Not by 1 cm inside the box: from that point alone (no corner to start from, as the search's
+// warm starts have) one of the 300 crawls along a ridge of the box's field to the iteration cap,
+// with long steps first as well (0.27 mm short of the depth; 112 iterations reach it).
+TEST_P(DeepestPoint, DescentFromAnEarlierPointMatchesBruteForce) {
+  const Shape& shape = GetParam().second;
+  const bool ridges = std::string(GetParam().first) == "box";
+  for (const float move : ridges ? std::vector<float>{3e-4f} : std::vector<float>{3e-4f, 1e-2f}) {
+    int k = 0;
+    for (const Tri& t : triangles_near(shape, 300, 31)) {
+      const SurfacePoint earlier = descend_on_triangle(shape, t.a, t.b, t.c, descent_only());
+      const Vec3 shift = move * Vec3(std::sin(1.7f * static_cast<float>(k)), std::cos(0.9f * static_cast<float>(k)), 0.5f)
+                                    .normalized();
+      ++k;
+      const Tri moved{t.a + shift, t.b + shift, t.c + shift};
+      const SurfacePoint p =
+          deepest_point_on_triangle_from(shape, moved.a, moved.b, moved.c, earlier.bary, descent_only());
+      const float brute = brute_force_min_phi(shape, moved);
+      EXPECT_GE(p.sdf.phi, brute - 1e-4f);
+      EXPECT_NEAR(p.sdf.phi, brute, 1e-4f) << "moved " << move << " m, triangle " << moved.a.transpose() << " | "
+                                            << moved.b.transpose() << " | " << moved.c.transpose();
+      EXPECT_NEAR(shape.phi(p.point), p.sdf.phi, 1e-6f);
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Shapes, DeepestPoint,
                          ::testing::Values(std::make_pair("plane", Shape{Plane{Vec3(0.6f, 0.8f, 0.0f), 0.1f}, {}}),
                                            std::make_pair("sphere", Shape{Sphere{0.25f}, {}}),

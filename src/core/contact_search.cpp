@@ -193,8 +193,10 @@ template <class S, class E, class CornerSample>
     return SurfacePoint{point, weights, shape.sample(point), 0};
   };
   SurfacePoint best;
+  bool from_last = false;  // starting where an earlier descent ended
   if (start.only) {
     best = at(*start.only);
+    from_last = true;
   } else {
     best = {element.centroid(), Vec3::Constant(1.0f / E::corners), shape.sample(element.centroid()), 0};
     if constexpr (E::corners == 2) best.bary.z() = 0.0f;
@@ -202,11 +204,15 @@ template <class S, class E, class CornerSample>
       // Before the corners, so that a corner as deep as the point the last descent found does not
       // move the start away from it.
       const SurfacePoint last = at(*weights);
-      if (last.sdf.phi <= best.sdf.phi) best = last;
+      from_last = last.sdf.phi <= best.sdf.phi;
+      if (from_last) best = last;
     }
     for (int k = 0; k < E::corners; ++k) {
       const SdfSample s = corner_sample(k);
-      if (s.phi < best.sdf.phi) best = {element.corner(k), corner_weights(k), s, 0};
+      if (s.phi < best.sdf.phi) {
+        best = {element.corner(k), corner_weights(k), s, 0};
+        from_last = false;
+      }
     }
   }
   // Line search over the steps alpha, alpha/4, alpha/16, ... along -direction (alpha capped as
@@ -227,6 +233,12 @@ template <class S, class E, class CornerSample>
   constexpr float step_ratio = 0.25f;
   const float longest_move = 2.0f * element.extent();
   const float shortest_move = std::max(settings.descent_tolerance, 3e-4f * element.extent());
+  // A descent that starts where an earlier one ended (the cloth moved a fraction of a millimetre
+  // since) has little way to go: its line searches begin at a short move, 1/64 of the longest
+  // (about a millimetre on a cloth's triangle), then at four times the last move accepted, and
+  // lengthen the step while it improves; from there, or from the longest move otherwise, they
+  // shorten it as above. On the bunny that halves the line searches' samples.
+  float first_move = from_last ? longest_move / 64.0f : longest_move;
   auto line_search = [&](const Vec3& direction, SurfacePoint& next, Vec3& last_tried) {
     last_tried = best.point;
     const float across = element.tangential(direction).norm();  // move within the element per unit step
@@ -236,18 +248,28 @@ template <class S, class E, class CornerSample>
     Vec3 unused;
     const Vec3 nudged = element.project(best.point - (shortest_move / across) * direction, unused);
     if ((nudged - best.point).norm() < 1e-3f * shortest_move) return false;
-    float step = std::min(settings.descent_step, longest_move / across);
-    bool improving = false;
-    for (int k = 0; k < max_tries && step * across >= shortest_move; ++k, step *= step_ratio) {
+    auto lowers = [&](float step) {  // whether the step lowers phi below next's; if so it is next
       Vec3 bary;
       last_tried = element.project(best.point - step * direction, bary);
       const SdfSample s = shape.sample(last_tried);
-      if (s.phi < next.sdf.phi) {
-        next = {last_tried, bary, s, best.iterations + 1};
-        improving = true;
-      } else if (improving) {
-        break;  // the previous, longer step was the best of the sequence
+      if (!(s.phi < next.sdf.phi)) return false;
+      next = {last_tried, bary, s, best.iterations + 1};
+      return true;
+    };
+    float step = std::min(settings.descent_step, first_move / across);
+    if (first_move < longest_move) {
+      if (lowers(step)) {
+        for (step /= step_ratio; step * across <= longest_move && step <= settings.descent_step && lowers(step);
+             step /= step_ratio) {
+        }
+        return true;
       }
+      step *= step_ratio;
+    }
+    bool improving = false;
+    for (int k = 0; k < max_tries && step * across >= shortest_move; ++k, step *= step_ratio) {
+      if (lowers(step)) improving = true;
+      else if (improving) break;  // the previous, longer step was the best of the sequence
     }
     return improving;
   };
@@ -283,6 +305,7 @@ template <class S, class E, class CornerSample>
     }
     if (!improved) break;  // a minimum of the element
     const float moved = (next.point - best.point).norm();
+    if (from_last) first_move = std::min(longest_move, 4.0f * moved);
     previous_gradient = gradient;
     best = next;
     if (moved < settings.descent_tolerance) break;
