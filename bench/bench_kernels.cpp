@@ -187,35 +187,49 @@ void BM_Substep(benchmark::State& state) {
 BENCHMARK(BM_Substep)->Arg(32)->Arg(64)->Arg(128)->Unit(benchmark::kMicrosecond);
 
 /// The sheet of SheetOnSphere after 300 substeps (0.6 s): landed and draped, with the contact set
-/// a collision step meets in the scene's window.
+/// a collision step meets in the scene's window; on the sphere, or on the same sphere as a level set.
 struct LandedSheet : SheetOnSphere {
-  explicit LandedSheet(int n, ResponseMethod method = ResponseMethod::Proposed) : SheetOnSphere(n) {
+  explicit LandedSheet(int n, ResponseMethod method = ResponseMethod::Proposed, bool level_set = false)
+      : SheetOnSphere(n) {
     settings.method = method;
+    if (level_set) solids = {{"ball", Shape{sphere_level_set(), {}}, 0.5f}};
     Stepper stepper(topology, solids, settings);
     for (int k = 0; k < 300; ++k) stepper.substep(state);
     contacts = stepper.contacts();
+    starts = stepper.carry().descent_starts;
   }
   ContactSet contacts;  ///< the last substep's search
+  DescentStarts starts;  ///< the warm starts that search took: where the one before ended its descents
 };
 
 // One collision step's contact search over faces, edges and vertices of the landed sheet: against
-// the sphere (its closed form, four elements at a time) and against the same sphere as a level set
-// (the projected descent). Time per search; the counters are one search's element counts.
+// the sphere (its closed form, four elements at a time), and on a sheet landed on the same sphere
+// as a level set (the projected descent), from the corners and centroids alone or with the warm
+// starts the stepper's last search took (that search again, to the bit). Time per search; the
+// counters are one search's element counts and its accepted descent iterations.
 void BM_FindContacts(benchmark::State& state) {
-  const LandedSheet s(static_cast<int>(state.range(0)));
-  const bool level_set = state.range(1) != 0;
-  state.SetLabel(level_set ? "level set (descent)" : "sphere (closed form)");
-  const std::vector<Solid> solids =
-      level_set ? std::vector<Solid>{{"ball", Shape{sphere_level_set(), {}}, 0.5f}} : s.solids;
+  const int mode = static_cast<int>(state.range(1));  // 0 sphere, 1 level set cold, 2 level set warm
+  const LandedSheet s(static_cast<int>(state.range(0)), ResponseMethod::Proposed, mode != 0);
+  state.SetLabel(mode == 0 ? "sphere (closed form)" : mode == 1 ? "level set (descent, cold)" : "level set (descent, warm)");
+  const DescentStarts* warm = mode == 2 ? &s.starts : nullptr;
   ContactSet set;
   SearchStats stats;
-  for (auto _ : state) find_contacts(s.topology, s.state.x, s.state.inv_mass, solids, s.settings.contact, set, stats);
+  for (auto _ : state)
+    find_contacts(s.topology, s.state.x, s.state.inv_mass, s.solids, s.settings.contact, set, stats, warm);
   state.counters["culled"] = static_cast<double>(stats.culled);
   state.counters["searched"] = static_cast<double>(stats.searched);
   state.counters["in_contact"] = static_cast<double>(stats.in_contact);
+  state.counters["iterations"] = static_cast<double>(stats.descent_iterations);
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(stats.elements));
 }
-BENCHMARK(BM_FindContacts)->Args({32, 0})->Args({128, 0})->Args({32, 1})->Args({64, 1})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FindContacts)
+    ->Args({32, 0})
+    ->Args({128, 0})
+    ->Args({32, 1})
+    ->Args({32, 2})
+    ->Args({64, 1})
+    ->Args({64, 2})
+    ->Unit(benchmark::kMicrosecond);
 
 // The response step's larger part on that contact set: every vertex's one averaged correction.
 void BM_GatherCorrections(benchmark::State& state) {
