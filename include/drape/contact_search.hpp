@@ -16,7 +16,8 @@
 // The descent never increases phi: a step that would is shortened (backtracking) until it does not,
 // since with alpha = 1 m the plain step overshoots on solids smaller than about a metre.
 // Each descent starts from the deepest of the element's corners, its centroid and (warm start) the
-// point where the search before left it, so a cloth that moved little takes a step or two.
+// point where the search before left it; from there its line searches try short steps first, so a
+// cloth that moved little takes a step or two of a few samples each.
 // Each contact found carries its PBD projection split over the element's corners (corner_pushes,
 // eq. 2-4), computed here where the element's corners are at hand: the response gathers them.
 #include <drape/cloth.hpp>
