@@ -259,14 +259,9 @@ std::optional<FrameSplit> Row::split() const {
   return f;
 }
 
-std::optional<SearchPerSubstep> Row::search_per_substep() const {
+std::optional<io::SearchPerSubstep> Row::search_per_substep() const {
   if (!search) return std::nullopt;
-  const double substeps = static_cast<double>(config->scene.frames) * config->scene.step.substeps;  // of one run
-  return SearchPerSubstep{
-      static_cast<double>(search->elements) / substeps, static_cast<double>(search->culled) / substeps,
-      static_cast<double>(search->searched) / substeps, static_cast<double>(search->in_contact) / substeps,
-      search->searched ? static_cast<double>(search->descent_iterations) / static_cast<double>(search->searched) : 0.0,
-      static_cast<double>(search->descended) / substeps, static_cast<double>(search->tips) / substeps};
+  return io::per_substep(*search, static_cast<double>(config->scene.frames) * config->scene.step.substeps);  // one run's
 }
 
 bool BenchResult::failed() const {
@@ -366,14 +361,7 @@ nlohmann::json bench_json(const BenchPlan& plan, const BenchResult& result) {
                                {"contact_search", f->percent(f->search)}, {"response", f->percent(f->response)},
                                {"metrics", f->percent(f->metrics)},       {"other", f->percent(f->other)}};
       }
-      if (const auto s = r.search_per_substep())
-        row["contact_search_per_substep"] = {{"elements", s->elements},
-                                             {"culled", s->culled},
-                                             {"searched", s->searched},
-                                             {"in_contact", s->in_contact},
-                                             {"mean_descent_iterations", s->descent_iterations},
-                                             {"descended", s->descended},
-                                             {"tips", s->tips}};
+      if (const auto s = r.search_per_substep()) row["contact_search_per_substep"] = io::to_json(*s);
     }
     runs.push_back(std::move(row));
   }

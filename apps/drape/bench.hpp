@@ -8,6 +8,7 @@
 // Two phases, so that bad input is refused before anything runs: plan_bench() resolves and loads
 // every scene; run_bench() runs.
 #include <drape/contact_search.hpp>
+#include <drape/io/run.hpp>
 #include <drape/io/scene.hpp>
 #include <drape/metrics.hpp>
 
@@ -99,13 +100,6 @@ struct FrameSplit {
   double percent(double ms) const { return whole > 0 ? 100.0 * ms / whole : 0.0; }
 };
 
-/// The contact search's counters per substep.
-struct SearchPerSubstep {
-  double elements = 0, culled = 0, searched = 0, in_contact = 0;
-  double descent_iterations = 0;  ///< mean per searched element
-  double descended = 0, tips = 0;
-};
-
 /// A configuration's runs, pooled.
 struct Row {
   const Config* config = nullptr;
@@ -126,7 +120,7 @@ struct Row {
   /// vertices * substeps * frames / the frames' summed wall seconds.
   double vertex_substeps_per_s() const;
   std::optional<FrameSplit> split() const;                     ///< empty without phases
-  std::optional<SearchPerSubstep> search_per_substep() const;  ///< empty without search counters
+  std::optional<io::SearchPerSubstep> search_per_substep() const;  ///< empty without search counters
 };
 
 /// Medians of the two responses' timings on one contact set.

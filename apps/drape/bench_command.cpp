@@ -152,7 +152,7 @@ void print_result(const bench::BenchPlan& plan, const bench::BenchResult& result
     std::vector<std::string> search(6, "n/a");
     if (const auto s = r.search_per_substep())
       search = {number(s->culled),    number(s->searched),           number(s->in_contact),
-                number(s->descended), number(s->descent_iterations), number(s->tips)};
+                number(s->descended), number(s->mean_descent_iterations), number(s->tips)};
     search.insert(search.end(), {number(r.metrics.jitter_rms), number(static_cast<double>(r.metrics.max_penetration)),
                                  number(static_cast<double>(r.metrics.max_strain))});
     quality.push_back(with_key(key(r), search));

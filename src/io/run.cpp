@@ -215,6 +215,19 @@ void add(SearchStats& total, const SearchStats& s) {
 
 }  // namespace
 
+SearchPerSubstep per_substep(const SearchStats& total, double substeps) {
+  auto per = [&](std::size_t n) { return static_cast<double>(n) / substeps; };
+  return {per(total.elements), per(total.culled),  per(total.searched), per(total.in_contact),
+          per(total.descended), per(total.tips),
+          total.searched ? static_cast<double>(total.descent_iterations) / static_cast<double>(total.searched) : 0.0};
+}
+
+nlohmann::json to_json(const SearchPerSubstep& s) {
+  return {{"elements", s.elements},   {"culled", s.culled}, {"searched", s.searched},
+          {"in_contact", s.in_contact}, {"descended", s.descended}, {"tips", s.tips},
+          {"mean_descent_iterations", s.mean_descent_iterations}};
+}
+
 RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpoint* resume) {
   const auto run_start = Clock::now();
   std::optional<tbb::global_control> thread_limit;
@@ -346,17 +359,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options, const Checkpo
         {"constraints", result.constraints_s},
         {"contact_search", result.search_s},
         {"response", result.response_s}}},
-      {"contact_search_per_substep",
-       {{"elements", static_cast<double>(result.search.elements) / substeps_run},
-        {"culled", static_cast<double>(result.search.culled) / substeps_run},
-        {"searched", static_cast<double>(result.search.searched) / substeps_run},
-        {"in_contact", static_cast<double>(result.search.in_contact) / substeps_run},
-        {"descended", static_cast<double>(result.search.descended) / substeps_run},
-        {"tips", static_cast<double>(result.search.tips) / substeps_run},
-        {"mean_descent_iterations",
-         result.search.searched ? static_cast<double>(result.search.descent_iterations) /
-                                      static_cast<double>(result.search.searched)
-                                : 0.0}}}};
+      {"contact_search_per_substep", to_json(per_substep(result.search, substeps_run))}};
   result.wall_s = std::chrono::duration<double>(Clock::now() - run_start).count();
   result.summary["wall_time_s"] = result.wall_s;
   out.finish(result.summary, !result.interrupted);

@@ -43,6 +43,16 @@ struct RunOptions {
   std::function<void(int, const ClothState&)> on_output_frame;
 };
 
+/// The contact search's counters per substep of a run, from its totals (summary.json's
+/// `contact_search_per_substep`, and `drape bench`'s).
+struct SearchPerSubstep {
+  double elements = 0, culled = 0, searched = 0, in_contact = 0, descended = 0, tips = 0;
+  double mean_descent_iterations = 0;  ///< per searched element
+};
+SearchPerSubstep per_substep(const SearchStats& total, double substeps);
+/// Its JSON object, with the names above.
+nlohmann::json to_json(const SearchPerSubstep& s);
+
 struct RunResult {
   MetricsSummary metrics;
   double ms_per_frame = 0;  ///< median frame wall time of this invocation, metrics excluded (METRICS.md)
