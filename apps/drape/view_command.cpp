@@ -739,6 +739,8 @@ class Viewer {
                  0.01f, "%.4f");
     ImGui::SliderFloat("thickness (m)", &s.contact.thickness, 0.0f, 0.05f, "%.4f");
     ImGui::SliderInt("PGD iterations", &s.contact.descent_iterations, 1, 100);
+    ImGui::SameLine();
+    ImGui::Checkbox("warm start", &s.contact.warm_start);
     ImGui::SliderFloat3("gravity (m/s^2)", s.gravity.data(), -20.0f, 20.0f, "%.2f");
     std::vector<float>& friction = sim_->friction();
     for (std::size_t k = 0; k < friction.size(); ++k) {
