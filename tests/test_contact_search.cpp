@@ -617,6 +617,10 @@ TEST(FindContacts, WarmStartFindsTheColdContactsInFewerIterations) {
     }
   }
   EXPECT_GT(found, 80);  // 111 when written
+  // Kept only where they can be taken: not with warm_start off, nor by a sphere's closed form.
+  EXPECT_TRUE(ignored.starts.faces.empty() && ignored.starts.edges.empty());
+  const SearchedSheet closed_form(0.23f);
+  EXPECT_TRUE(closed_form.set.starts.faces.empty() && closed_form.set.starts.edges.empty());
   EXPECT_EQ(off_stats.descent_iterations, cold_stats.descent_iterations);
   // 64 against 135 when written
   EXPECT_LT(static_cast<double>(warm_stats.descent_iterations), 0.6 * static_cast<double>(cold_stats.descent_iterations))

@@ -149,7 +149,8 @@ struct ContactSlots {
 /// per slot (as ContactSet::faces and edges), the barycentric weights of the deepest point the
 /// latest descent there found, or kNoStart where none ever ran. A slot this search did not descend
 /// on (culled, or a closed form) keeps what it held: a start is only one more candidate, so the
-/// elements that never descend store nothing.
+/// elements that never descend store nothing. Empty where no solid may be searched by descent, or
+/// without ContactSettings::warm_start.
 struct DescentStarts {
   std::vector<Vec3> faces, edges;
 };

@@ -317,6 +317,13 @@ template <class S>
 constexpr bool has_closed_form = std::is_same_v<S, TypedShape<Plane>> || std::is_same_v<S, TypedShape<Sphere>> ||
                                  std::is_same_v<S, TypedShape<Capsule>>;
 
+/// Whether deepest() may descend on an element of solid S: everywhere but where a closed form takes
+/// every element (a box descends only on the elements beyond one face's region).
+template <class S>
+bool may_descend(const ContactSettings& settings) {
+  return !(settings.closed_form && has_closed_form<S>);
+}
+
 /// Parameters s, t of the closest points p0 + s (p1 - p0) and q0 + t (q1 - q0) of two segments
 /// (Ericson, Real-Time Collision Detection, 5.1.9), either of which may be a point.
 [[gnu::always_inline]] inline void closest_on_segments(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1,
@@ -595,14 +602,14 @@ template <std::size_t K>
 
 /// Searches one element (unless `culled`: its bounding spheres are beyond the contact band); when
 /// it is found, its contact is written to `out`. Its descent starts also from `warm` (as
-/// DescentStart::warm), and where one ran, where it ended is written to `ends`.
+/// DescentStart::warm), and where one ran, where it ended is written to `ends` (if given).
 template <class S, class E, class CornerSample, std::size_t K>
 ElementResult search_element(const S& shape, const E& element, bool culled, const ContactSettings& settings,
                              CornerSample&& corner_sample, const std::array<float, K>& inv_mass, Contact& out,
-                             const Vec3* warm, Vec3& ends) {
+                             const Vec3* warm, Vec3* ends) {
   if (culled) return {SlotState::Culled};
   const Deepest d = deepest(shape, element, settings, corner_sample, {.warm = warm});
-  if (d.descended) ends = d.point.bary;
+  if (d.descended && ends) *ends = d.point.bary;
   ElementResult r = settle(d.point, settings.thickness, inv_mass, out);
   r.descended = d.descended;
   return r;
@@ -770,8 +777,13 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
   out.vertices.resize(nv * ns);
   out.tips.resize(settings.tip_depth > 0.0f ? nf * ns : 0);
   std::fill(out.tips.state.begin(), out.tips.state.end(), SlotState::Culled);
-  out.starts.faces.resize(nf * ns, kNoStart);
-  out.starts.edges.resize(ne * ns, kNoStart);
+  // The starts are kept only where a descent may run and take them: on a sphere (or a plane, or a
+  // capsule) alone they would be megabytes of kNoStart in memory and in every checkpoint.
+  const bool keeps_starts = settings.warm_start && std::any_of(solids.begin(), solids.end(), [&](const Solid& solid) {
+    return solid.shape.visit([&](const auto& shape) { return may_descend<std::decay_t<decltype(shape)>>(settings); });
+  });
+  out.starts.faces.resize(keeps_starts ? nf * ns : 0, kNoStart);
+  out.starts.edges.resize(keeps_starts ? ne * ns : 0, kNoStart);
   const bool warm_faces = settings.warm_start && warm && warm->faces.size() == nf * ns;
   const bool warm_edges = settings.warm_start && warm && warm->edges.size() == ne * ns;
 
@@ -820,9 +832,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
         return face_of(t).beyond(band, phi[t[0]], phi[t[1]], phi[t[2]]);
       };
       auto face_beyond = [&](std::size_t f) { return face_beyond_band(f, settings.thickness); };
-      // Where deepest() takes a closed form for every element, and where it may descend (a box
-      // descends only on the elements beyond one face's region).
-      const bool by_descent = !(settings.closed_form && has_closed_form<S>);
+      const bool by_descent = may_descend<S>(settings);
       // An edge is part of each of its triangles, so it lies no deeper than the shallowest: where
       // the deepest points are exact (a closed form), an edge whose triangle is not in contact is
       // not either, and is culled without a search. A descent finds a local minimum only, so
@@ -864,8 +874,8 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
       const float face_band = with_tips ? settings.tip_band() : settings.thickness;
       SlotState* tip_state = out.tips.state.data() + s * nf;
       Contact* tips = out.tips.contacts.data() + s * nf;
-      Vec3* face_ends = out.starts.faces.data() + s * nf;
-      Vec3* edge_ends = out.starts.edges.data() + s * ne;
+      Vec3* face_ends = keeps_starts ? out.starts.faces.data() + s * nf : nullptr;
+      Vec3* edge_ends = keeps_starts ? out.starts.edges.data() + s * ne : nullptr;
       const Vec3* face_starts = warm_faces ? warm->faces.data() + s * nf : nullptr;
       const Vec3* edge_starts = warm_edges ? warm->edges.data() + s * ne : nullptr;
       parallel_elements(nf, grain, [&](std::size_t f) {
@@ -876,7 +886,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
         }
         const auto [point, descended] =
             deepest(shape, face_of(t), settings, corner_of(t), {.warm = face_starts ? face_starts + f : nullptr});
-        if (descended) face_ends[f] = point.bary;
+        if (descended && face_ends) face_ends[f] = point.bary;
         ElementResult r = settle(point, settings.thickness, corner_masses(inv_mass, t), faces[f]);
         r.descended = descended;
         face_state[f] = r.state;
@@ -895,7 +905,7 @@ void find_contacts(const ClothTopology& topology, std::span<const Vec3> x, std::
         const Edge& ed = topology.edges[e];
         const ElementResult r =
             search_element(shape, edge_of(ed), edge_beyond(e), settings, corner_of(ed), corner_masses(inv_mass, ed),
-                           edges[e], edge_starts ? edge_starts + e : nullptr, edge_ends[e]);
+                           edges[e], edge_starts ? edge_starts + e : nullptr, edge_ends ? edge_ends + e : nullptr);
         edge_state[e] = r.state;
         if (r.state == SlotState::Found) touch_edge(ed);
         return r;
