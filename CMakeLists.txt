@@ -140,7 +140,8 @@ if(DRAPE_BUILD_APPS)
   pkg_check_modules(imgui REQUIRED IMPORTED_TARGET imgui)
   add_executable(drape apps/drape/main.cpp apps/drape/run_command.cpp apps/drape/render_command.cpp
                  apps/drape/compare_command.cpp apps/drape/sdf_command.cpp apps/drape/view_command.cpp
-                 apps/drape/bench_command.cpp apps/drape/bench.cpp apps/drape/progress.cpp)
+                 apps/drape/bench_command.cpp apps/drape/bench.cpp apps/drape/drops_command.cpp
+                 apps/drape/progress.cpp)
   # drape_bullet (built where Debian's libbullet-dev is found) defines DRAPE_HAVE_BULLET for
   # `drape bench --vs bullet`; the generator expression links it wherever in this file it is defined.
   target_link_libraries(drape PRIVATE drape_io drape_report drape_view CLI11::CLI11 glfw PkgConfig::imgui

@@ -132,3 +132,64 @@ TEST_F(Cli, SdfBuildsAVdbAndRefusesOpenMeshes) {
   EXPECT_NE(open.output.find("teapot.obj is not closed: 160 open edges"), std::string::npos) << open.output;
   EXPECT_FALSE(fs::exists(dir_ / "teapot.vdb"));
 }
+
+// Each drop is the scene a user gets with the same --set, moved by its offset: its figures are
+// those of `drape run` there, to the bit. On the sphere the drops differ, and the baseline trembles
+// several times more than the proposed response.
+TEST_F(Cli, DropsRunEachResponseFromNearbyStarts) {
+  const fs::path json_file = dir_ / "drops.json";
+  const std::string common = " --set cloth.resolution=16";
+  const Result r = drape("drops " + scenes_ + "sphere.json -m baseline,proposed --drops 3 --spacing 0.003 --jobs 2 --json " +
+                         json_file.string() + common);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("3 drops 3 mm apart"), std::string::npos) << r.output;
+  const nlohmann::json report = read_json(json_file);
+  ASSERT_EQ(report["methods"].size(), 2u);
+  std::vector<double> gmean;
+  for (const nlohmann::json& method : report["methods"]) {
+    ASSERT_EQ(method["drops"].size(), 3u);
+    EXPECT_EQ(method["drops_ok"], 3);
+    double log_sum = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const nlohmann::json& drop = method["drops"][k];
+      EXPECT_EQ(drop["offset"], nlohmann::json::array({0.003 * k, 0.0, 0.0})) << drop;
+      log_sum += std::log(drop["metrics"]["jitter_rms"].get<double>());
+      if (k != 2) continue;  // one drop run again by hand: the last, the furthest moved
+      const fs::path out = dir_ / ("run-" + method["method"].get<std::string>());
+      const Result run = drape("run " + scenes_ + "sphere.json -q -m " + method["method"].get<std::string>() +
+                               " --set cloth.translation=[0.006,0.35,0] -o " + out.string() + common);
+      ASSERT_EQ(run.code, 0) << run.output;
+      const nlohmann::json metrics = read_json(out / "summary.json")["metrics"];
+      for (const char* name : {"jitter_rms", "max_penetration", "max_strain", "normal_std"})
+        EXPECT_EQ(drop["metrics"][name], metrics[name]) << method["method"] << " " << name;
+    }
+    EXPECT_NEAR(method["jitter_rms_gmean"].get<double>(), std::exp(log_sum / 3.0),
+                1e-6 * method["jitter_rms_gmean"].get<double>());  // the drops' figures are floats, written shortest
+    EXPECT_LE(method["jitter_rms_min"].get<double>(), method["jitter_rms_gmean"].get<double>());
+    EXPECT_GE(method["jitter_rms_max"].get<double>(), method["jitter_rms_gmean"].get<double>());
+    EXPECT_LT(method["jitter_rms_min"].get<double>(), method["jitter_rms_max"].get<double>()) << "the drops differ";
+    gmean.push_back(method["jitter_rms_gmean"].get<double>());
+  }
+  EXPECT_GT(gmean[0], 2.0 * gmean[1]) << "baseline " << gmean[0] << " against proposed " << gmean[1];
+}
+
+TEST_F(Cli, DropsRefuseBadInputBeforeRunning) {
+  const fs::path json_file = dir_ / "drops.json";
+  struct Case {
+    std::string args, message;
+  };
+  const std::vector<Case> cases = {
+      {"--drops 0", "--drops"},
+      {"--spacing -1", "--spacing"},
+      {"-m gentle", "--method"},
+      {"--jobs 2 --threads 2", "--jobs 2 runs each drop on one thread"},
+      {"--set cloth.resolution=1", "cloth.resolution"},
+      {"--json " + dir_.string(), "is a directory"},
+  };
+  for (const Case& c : cases) {
+    const Result r = drape("drops " + scenes_ + "plane.json --frames 5 " + c.args);
+    EXPECT_EQ(r.code, 2) << c.args << ": " << r.output;
+    EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << ": " << r.output;
+  }
+  EXPECT_FALSE(fs::exists(json_file));
+}

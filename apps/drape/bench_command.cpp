@@ -198,19 +198,6 @@ void print_result(const bench::BenchPlan& plan, const bench::BenchResult& result
   print_table(overhead, 1);
 }
 
-/// Refuses a --json path that cannot be written before anything runs, by creating and removing the
-/// temporary file write_file_atomic will write.
-void check_writable(const fs::path& file) {
-  std::error_code ec;
-  if (fs::is_directory(file, ec)) throw std::invalid_argument("--json: " + file.string() + " is a directory");
-  fs::path probe = file;
-  probe += ".tmp-" + std::to_string(::getpid());
-  std::FILE* f = std::fopen(probe.c_str(), "w");
-  if (!f) throw std::invalid_argument("--json: cannot write " + file.string() + ": " + std::strerror(errno));
-  std::fclose(f);
-  fs::remove(probe, ec);
-}
-
 int bench_command(const BenchArgs& a) {
   bench::BenchPlan plan;
   try {
@@ -245,6 +232,21 @@ int bench_command(const BenchArgs& a) {
 }
 
 }  // namespace
+
+/// Refuses a --json path that cannot be written before anything runs, by creating and removing the
+/// temporary file write_file_atomic will write.
+void check_writable(const std::string& text) {
+  namespace fs = std::filesystem;
+  const fs::path file(text);
+  std::error_code ec;
+  if (fs::is_directory(file, ec)) throw std::invalid_argument("--json: " + file.string() + " is a directory");
+  fs::path probe = file;
+  probe += ".tmp-" + std::to_string(::getpid());
+  std::FILE* f = std::fopen(probe.c_str(), "w");
+  if (!f) throw std::invalid_argument("--json: cannot write " + file.string() + ": " + std::strerror(errno));
+  std::fclose(f);
+  fs::remove(probe, ec);
+}
 
 void add_bench_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<BenchArgs>();

@@ -32,11 +32,16 @@ CLI::Validator number_from(T low, bool strict) {
       std::is_integral_v<T> ? "INT" : "NUMBER");
 }
 
+/// Refuses a --json path that cannot be written before anything runs, by creating and removing the
+/// temporary file io::write_file_atomic will write. Throws std::invalid_argument naming the option.
+void check_writable(const std::string& file);
+
 void add_run_command(CLI::App& app, int& exit_code);
 void add_render_command(CLI::App& app, int& exit_code);
 void add_compare_command(CLI::App& app, int& exit_code);
 void add_sdf_command(CLI::App& app, int& exit_code);
 void add_view_command(CLI::App& app, int& exit_code);
 void add_bench_command(CLI::App& app, int& exit_code);
+void add_drops_command(CLI::App& app, int& exit_code);
 
 }  // namespace drape::cli

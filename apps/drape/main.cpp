@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   drape::cli::add_sdf_command(app, exit_code);
   drape::cli::add_view_command(app, exit_code);
   drape::cli::add_bench_command(app, exit_code);
+  drape::cli::add_drops_command(app, exit_code);
 
   try {
     app.parse(argc, argv);
