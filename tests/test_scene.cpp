@@ -294,6 +294,28 @@ TEST(Overrides, ChangeTheScene) {
             drape::StepSettings::kHierarchyAuto);
 }
 
+// A variant of a parsed scene that differs elsewhere (drape drops moves the cloth) takes its solids
+// as they are: the mesh's level set shared, not read again, and the scene otherwise the one a
+// fresh parse gives. A variant whose solids differ reads them.
+TEST(Overrides, AVariantSharesTheSolidsItDoesNotChange) {
+  const Scene base = load_scene(kScenes / "mesh.json", drape_test::overrides_for_this_build("mesh"));
+  json document = base.document;
+  document["cloth"]["translation"] = json::array({0.01, 0.0, 0.0});
+  document["cloth"]["above"]["gap"] = 0.31;
+  const Scene shared = drape::io::parse_scene(document, base.source, base.base_dir, &base);
+  const Scene fresh = drape::io::parse_scene(document, base.source, base.base_dir);
+  auto grid = [](const Scene& s) { return std::get<drape::LevelSet>(s.solids.at(0).shape.geometry).grid.get(); };
+  EXPECT_EQ(grid(shared), grid(base));
+  EXPECT_NE(grid(fresh), grid(base));
+  EXPECT_EQ(shared.cloth.positions, fresh.cloth.positions);
+  EXPECT_NE(shared.cloth.positions, base.cloth.positions);
+  EXPECT_EQ(shared.notes, fresh.notes);
+  document["solids"][0]["friction"] = 0.2;
+  const Scene other = drape::io::parse_scene(document, base.source, base.base_dir, &base);
+  EXPECT_NE(grid(other), grid(base));
+  EXPECT_FLOAT_EQ(other.solids[0].friction, 0.2f);
+}
+
 TEST(Overrides, JsonValuesNewFieldsAndRemoval) {
   json document = json::parse(R"({"duration": 2, "solids": [{"type": "sphere", "radius": 1}]})");
   drape::io::apply_override(document, "cloth.resolution=[4, 6]", "--set");

@@ -56,7 +56,7 @@ io::Scene moved(const io::Scene& scene, const Vec3& offset, int frames) {
     if (!(above && axis == 1)) translation[axis] = translation[axis].get<double>() + io::decimal(offset[axis]);
   cloth["translation"] = translation;
   if (above) cloth["above"]["gap"] = cloth["above"]["gap"].get<double>() + io::decimal(offset.y());
-  io::Scene out = io::parse_scene(document, scene.source, scene.base_dir);
+  io::Scene out = io::parse_scene(document, scene.source, scene.base_dir, &scene);  // its solids, not read again
   out.frames = frames;
   return out;
 }

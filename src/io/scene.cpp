@@ -996,7 +996,8 @@ Scene load_document(json document, const std::string& source, const std::filesys
 
 }  // namespace
 
-Scene parse_scene(const json& document, const std::string& source, const std::filesystem::path& base_dir) {
+Scene parse_scene(const json& document, const std::string& source, const std::filesystem::path& base_dir,
+                  const Scene* solids_from) {
   const Checker check(source);
   const Object root(check, document, "");
   root.allow({"name", "description", "method", "duration", "frames", "time_step", "substeps", "iterations", "gravity",
@@ -1023,7 +1024,14 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   const std::optional<ClothAbove> above = read_cloth(root, base_dir, scene);
   scene.step.contact = read_contact(root);
   check_thickness(root, scene.cloth, scene.step.contact.thickness);
-  scene.solids = read_solids(root, {base_dir, scene.notes});
+  // The notes are the solids' own (where their level sets came from), so they go with them.
+  auto solids_of = [](const json& d) { return d.value("solids", json()); };  // the document is an object here
+  if (solids_from && solids_from->base_dir == base_dir && solids_of(solids_from->document) == solids_of(document)) {
+    scene.solids = solids_from->solids;
+    scene.notes = solids_from->notes;
+  } else {
+    scene.solids = read_solids(root, {base_dir, scene.notes});
+  }
   if (above) place_above(root.check(), *above, scene);
   scene.metrics = read_metrics(root, scene.solids.size());
   scene.output = read_output(root);

@@ -76,8 +76,12 @@ Scene load_scene(const std::filesystem::path& file, const std::vector<std::strin
 /// The compiled-in default scene (a sheet dropped onto a sphere), with overrides.
 Scene load_builtin_scene(const std::vector<std::string>& overrides = {});
 /// Validates a parsed document. `source` names it in errors; relative file paths in it are taken
-/// from `base_dir`.
-Scene parse_scene(const nlohmann::json& document, const std::string& source, const std::filesystem::path& base_dir);
+/// from `base_dir`. `solids_from`: a scene parsed before from the same base_dir; where its
+/// document's `solids` are this one's, its solids (and their notes) are taken instead of read
+/// again, their meshes' level sets shared rather than rebuilt (variants of one scene that differ
+/// elsewhere: the cloth's start, the method).
+Scene parse_scene(const nlohmann::json& document, const std::string& source, const std::filesystem::path& base_dir,
+                  const Scene* solids_from = nullptr);
 /// Applies "a.b.0.c=VALUE": VALUE is read as JSON, or taken as a string when it is not JSON.
 /// Numeric segments index existing arrays; missing object fields along the path are created (the
 /// validation then names any that are unknown). VALUE null removes the field.
