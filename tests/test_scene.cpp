@@ -314,6 +314,12 @@ TEST(Overrides, AVariantSharesTheSolidsItDoesNotChange) {
   const Scene other = drape::io::parse_scene(document, base.source, base.base_dir, &base);
   EXPECT_NE(grid(other), grid(base));
   EXPECT_FLOAT_EQ(other.solids[0].friction, 0.2f);
+  // The same through load_scene, as drape compare and drape bench load their runs' variants.
+  std::vector<std::string> stable = drape_test::overrides_for_this_build("mesh");
+  stable.push_back("method=\"stable\"");
+  EXPECT_EQ(grid(load_scene(kScenes / "mesh.json", stable, &base)), grid(base));
+  stable.push_back("solids.0.friction=0.2");
+  EXPECT_NE(grid(load_scene(kScenes / "mesh.json", stable, &base)), grid(base));
 }
 
 TEST(Overrides, JsonValuesNewFieldsAndRemoval) {

@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <cmath>
 #include <fstream>
 #include <numeric>
@@ -210,10 +211,15 @@ BenchPlan plan_bench(const BenchOptions& o) {
       common.insert(common.end(), o.overrides.begin(), o.overrides.end());
       common.push_back("cloth.resolution=" + std::to_string(n));
       if (o.frames) common.insert(common.end(), {"duration=null", "frames=" + std::to_string(*o.frames)});
+      // The configurations differ only in the method: all share the first one's solids (a
+      // mesh's level set read once, not once per configuration).
+      std::optional<io::Scene> first;
       auto with_method = [&](const std::string& method) {
         std::vector<std::string> overrides = common;
         overrides.push_back("method=" + json_string(method));
-        return io::load_scene(file, overrides);
+        io::Scene scene = io::load_scene(file, overrides, first ? &*first : nullptr);
+        if (!first) first = scene;
+        return scene;
       };
       plan.overhead_scenes.push_back(with_method("proposed"));
       for (int threads : o.threads) {

@@ -10,12 +10,9 @@
 
 #include <tbb/info.h>
 
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cstdio>
-#include <cstring>
 #include <memory>
 #include <optional>
 #include <string>
@@ -209,7 +206,7 @@ int bench_command(const BenchArgs& a) {
     bench::BenchOptions options = a.options;
     options.vs_bullet = a.vs == "bullet";
     plan = bench::plan_bench(options);
-    if (!a.json_file.empty()) check_writable(a.json_file);
+    if (!a.json_file.empty()) check_json_writable(a.json_file);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "drape bench: %s\n", e.what());
     return kExitBadInput;
@@ -232,21 +229,6 @@ int bench_command(const BenchArgs& a) {
 }
 
 }  // namespace
-
-/// Refuses a --json path that cannot be written before anything runs, by creating and removing the
-/// temporary file write_file_atomic will write.
-void check_writable(const std::string& text) {
-  namespace fs = std::filesystem;
-  const fs::path file(text);
-  std::error_code ec;
-  if (fs::is_directory(file, ec)) throw std::invalid_argument("--json: " + file.string() + " is a directory");
-  fs::path probe = file;
-  probe += ".tmp-" + std::to_string(::getpid());
-  std::FILE* f = std::fopen(probe.c_str(), "w");
-  if (!f) throw std::invalid_argument("--json: cannot write " + file.string() + ": " + std::strerror(errno));
-  std::fclose(f);
-  fs::remove(probe, ec);
-}
 
 void add_bench_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<BenchArgs>();

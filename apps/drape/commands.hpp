@@ -1,10 +1,13 @@
 #pragma once
 // Each subcommand of `drape` lives in its own file and registers itself on the application.
 // A command's callback runs it and stores its exit code in `exit_code`.
+#include <drape/io/mesh_io.hpp>
+
 #include <CLI/CLI.hpp>
 
 #include <charconv>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 #include <system_error>
 #include <type_traits>
@@ -32,9 +35,15 @@ CLI::Validator number_from(T low, bool strict) {
       std::is_integral_v<T> ? "INT" : "NUMBER");
 }
 
-/// Refuses a --json path that cannot be written before anything runs, by creating and removing the
-/// temporary file io::write_file_atomic will write. Throws std::invalid_argument naming the option.
-void check_writable(const std::string& file);
+/// Refuses a --json path that cannot be written before anything runs (io::check_writable), with
+/// the option named.
+inline void check_json_writable(const std::string& file) {
+  try {
+    io::check_writable(file);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(std::string("--json: ") + e.what());
+  }
+}
 
 void add_run_command(CLI::App& app, int& exit_code);
 void add_render_command(CLI::App& app, int& exit_code);

@@ -204,7 +204,7 @@ int drops_command(const DropsArgs& a) {
         m.scenes.push_back(moved(with_method, m.drops.back().offset, frames));  // refused here, before any run
       }
     }
-    if (!a.json_file.empty()) check_writable(a.json_file);
+    if (!a.json_file.empty()) check_json_writable(a.json_file);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "drape drops: %s\n", e.what());
     return kExitBadInput;

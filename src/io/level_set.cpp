@@ -2,11 +2,12 @@
 // the core's brick sampler (drape::LevelSetGrid).
 #include <drape/io/level_set.hpp>
 
+#include <drape/io/mesh_io.hpp>
+
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/MeshToVolume.h>
 
-#include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -71,8 +72,7 @@ LevelSetResult result_of(const openvdb::FloatGrid& grid, Clock::time_point start
 
 /// Writes atomically (a temporary file in the same folder, then a rename).
 void write_vdb(const openvdb::FloatGrid::Ptr& grid, const std::filesystem::path& file) {
-  std::filesystem::path temp = file;
-  temp += ".tmp-" + std::to_string(::getpid());
+  const std::filesystem::path temp = temporary_path(file);
   try {
     openvdb::io::File out(temp.string());
     out.write({grid});

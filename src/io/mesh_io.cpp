@@ -146,9 +146,24 @@ void write_mesh(const std::filesystem::path& file, MeshFormat format, std::span<
   write_file_atomic(file, format == MeshFormat::Obj ? obj_text(positions, triangles) : ply_bytes(positions, triangles));
 }
 
-void write_file_atomic(const std::filesystem::path& file, std::string_view text) {
+std::filesystem::path temporary_path(const std::filesystem::path& file) {
   std::filesystem::path temp = file;
   temp += ".tmp-" + std::to_string(::getpid());
+  return temp;
+}
+
+void check_writable(const std::filesystem::path& file) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) throw std::runtime_error("cannot write " + file.string() + ": it is a directory");
+  const std::filesystem::path temp = temporary_path(file);
+  std::FILE* f = std::fopen(temp.c_str(), "w");
+  if (!f) throw std::runtime_error("cannot write " + file.string() + ": " + std::strerror(errno));
+  std::fclose(f);
+  std::filesystem::remove(temp, ec);
+}
+
+void write_file_atomic(const std::filesystem::path& file, std::string_view text) {
+  const std::filesystem::path temp = temporary_path(file);
   auto fail_write = [&](const std::string& reason) {
     std::error_code ignored;
     std::filesystem::remove(temp, ignored);

@@ -982,10 +982,10 @@ bool overlaps(const std::string& a, const std::string& b) {
 }
 
 Scene load_document(json document, const std::string& source, const std::filesystem::path& base_dir,
-                    const std::vector<std::string>& overrides) {
+                    const std::vector<std::string>& overrides, const Scene* solids_from = nullptr) {
   for (const std::string& assignment : overrides) apply_override(document, assignment, "--set " + assignment);
   try {
-    return parse_scene(document, source, base_dir);
+    return parse_scene(document, source, base_dir, solids_from);
   } catch (const SceneError& e) {
     // Name the override rather than the file when the value at fault is one it set (the last wins).
     for (auto it = overrides.rbegin(); it != overrides.rend(); ++it)
@@ -1094,9 +1094,10 @@ void apply_override(json& document, std::string_view assignment, const std::stri
   *node = std::move(value);
 }
 
-Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides,
+                 const Scene* solids_from) {
   const std::string source = file.string();
-  return load_document(parse_json(read_text(file), source), source, file.parent_path(), overrides);
+  return load_document(parse_json(read_text(file), source), source, file.parent_path(), overrides, solids_from);
 }
 
 Scene load_builtin_scene(const std::vector<std::string>& overrides) {

@@ -491,7 +491,7 @@ ComparePlan plan_compare(const CompareOptions& options) {
         overrides.insert(overrides.end(), extra.begin(), extra.end());
         overrides.push_back("method=\"" + std::string(to_string(m)) + "\"");
         overrides.push_back("output.format=\"ply\"");
-        io::Scene s = io::load_scene(file, overrides);
+        io::Scene s = io::load_scene(file, overrides, &base);  // its solids, unless the variant changes them
         s.output.every = keep_every > 0 ? keep_every : s.frames;
         s.document["output"]["every"] = s.output.every;
         v.runs.push_back({std::string(to_string(m)), std::move(s), dir / std::string(to_string(m))});

@@ -30,7 +30,12 @@ ClothMesh read_mesh(const std::filesystem::path& file);
 enum class MeshFormat { Obj, Ply };
 void write_mesh(const std::filesystem::path& file, MeshFormat format, std::span<const Vec3> positions,
                 std::span<const Triangle> triangles);
-/// Writes `text` to `file` atomically.
+/// Writes `text` to `file` atomically: to temporary_path(file), then renamed.
 void write_file_atomic(const std::filesystem::path& file, std::string_view text);
+/// The temporary file in the same folder that an atomic write goes through (unique per process).
+std::filesystem::path temporary_path(const std::filesystem::path& file);
+/// Whether write_file_atomic could write `file`, tried by creating and removing its temporary file,
+/// so that a command refuses an output path before it runs. Throws std::runtime_error naming the file.
+void check_writable(const std::filesystem::path& file);
 
 }  // namespace drape::io

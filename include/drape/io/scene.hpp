@@ -71,8 +71,10 @@ struct Scene {
   std::vector<std::string> warnings;  ///< repairs made to its mesh files, one line each
 };
 
-/// Reads, overrides (KEY=VALUE, see apply_override) and validates a scene file.
-Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+/// Reads, overrides (KEY=VALUE, see apply_override) and validates a scene file. `solids_from`: as
+/// for parse_scene (a variant of a scene loaded before shares its solids).
+Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides = {},
+                 const Scene* solids_from = nullptr);
 /// The compiled-in default scene (a sheet dropped onto a sphere), with overrides.
 Scene load_builtin_scene(const std::vector<std::string>& overrides = {});
 /// Validates a parsed document. `source` names it in errors; relative file paths in it are taken
