@@ -197,7 +197,7 @@ TEST(Stable, HoldsTheWrappedSheetOutsideTheSphere) {
 // less than the baseline); `stable` holds the vertices in the solve and damps the swinging skirt,
 // and the wrapped sheet comes to rest (docs/contact.md: 6.3e-5 m proposed, 1.2e-6 m stable).
 // Over five drops 1 mm apart, by the median: the settling of the skirt beside the sphere is chaotic,
-// and one drop's jitter_rms lies anywhere in 0.8e-6 to 9e-6 (docs/contact.md: twelve drops).
+// and one drop's jitter_rms lies anywhere in 0.5e-6 to 1.1e-5 (docs/contact.md: twelve drops).
 TEST(Stable, WrappedSheetComesToRestWhereProposedTrembles) {
   const io::RunResult& proposed = run("sphere", "proposed");
   ASSERT_TRUE(proposed.metrics.jitter_rms);
