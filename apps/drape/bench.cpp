@@ -13,10 +13,10 @@
 
 #include <algorithm>
 #include <chrono>
-#include <optional>
 #include <cmath>
 #include <fstream>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 
 namespace drape::cli::bench {

@@ -10,7 +10,6 @@
 
 #include <tbb/info.h>
 
-
 #include <algorithm>
 #include <cstdio>
 #include <memory>

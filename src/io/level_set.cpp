@@ -8,7 +8,6 @@
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/MeshToVolume.h>
 
-
 #include <chrono>
 #include <cstdlib>
 #include <limits>
