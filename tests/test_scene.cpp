@@ -275,6 +275,32 @@ TEST_F(SceneFiles, MeshClothRelativeToTheSceneFile) {
   EXPECT_EQ(loaded.pins, (std::vector<drape::Index>{3}));
 }
 
+TEST_F(SceneFiles, AFileSetByAnOverrideIsTakenFromTheWorkingDirectory) {
+  // Two quads of one name: one beside the scene file, a larger one where the user stands.
+  fs::create_directories(dir_ / "scene/meshes");
+  fs::create_directories(dir_ / "meshes");
+  write("scene/meshes/quad.obj", "v 0 0 0\nv 1 0 0\nv 1 0 1\nv 0 0 1\nf 1 2 3 4\n");
+  write("meshes/quad.obj", "v 0 0 0\nv 3 0 0\nv 3 0 3\nv 0 0 3\nf 1 2 3 4\n");
+  json scene = small_scene();
+  scene["cloth"] = json::parse(R"({"type": "mesh", "file": "meshes/quad.obj"})");
+  const fs::path file = write_json("scene/mesh.json", scene);
+  const fs::path before = fs::current_path();
+  fs::current_path(dir_);
+  const Scene as_written = load_scene(file);
+  const Scene bare = load_scene(file, {"cloth.file=meshes/quad.obj"});
+  const Scene quoted = load_scene(file, {"cloth.file=\"meshes/quad.obj\""});
+  const Scene whole = load_scene(file, {R"(cloth={"type": "mesh", "file": "meshes/quad.obj"})"});
+  fs::current_path(before);
+  expect_near(as_written.cloth.positions[2], Vec3(1, 0, 1));
+  expect_near(bare.cloth.positions[2], Vec3(3, 0, 3));
+  expect_near(quoted.cloth.positions[2], Vec3(3, 0, 3));
+  expect_near(whole.cloth.positions[2], Vec3(3, 0, 3));
+  // Recorded as the absolute path, so the run's scene.json reads the same mesh from anywhere.
+  const fs::path recorded = bare.document["cloth"]["file"].get<std::string>();
+  EXPECT_TRUE(recorded.is_absolute()) << recorded;
+  EXPECT_TRUE(fs::equivalent(recorded, dir_ / "meshes/quad.obj")) << recorded;
+}
+
 // ---- overrides ----
 
 TEST(Overrides, ChangeTheScene) {

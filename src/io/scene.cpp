@@ -602,7 +602,12 @@ double run_bytes(double vertices, double triangles, double solids) {
   return vertices * per_vertex + triangles * per_triangle + edges * per_edge + hierarchy;
 }
 
-std::string gibibytes(double bytes) { return show(bytes / (1024.0 * 1024.0 * 1024.0)) + " GiB"; }
+/// Three digits: the need is an estimate, and the machine's memory is for comparison with it.
+std::string gibibytes(double bytes) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g GiB", bytes / (1024.0 * 1024.0 * 1024.0));
+  return text;
+}
 
 /// Refuses a cloth that would not fit in this machine's memory, before anything is allocated.
 void check_memory(const Object& o, const std::string& path, const GridSpec& spec, std::size_t solids) {
@@ -981,9 +986,43 @@ bool overlaps(const std::string& a, const std::string& b) {
   return within(a, b) || within(b, a);
 }
 
+/// Makes a relative path absolute from the working directory; whether it changed.
+bool anchor_path(json& value) {
+  if (!value.is_string() || value.get_ref<const std::string&>().empty()) return false;
+  const std::filesystem::path path = value.get<std::string>();
+  if (path.is_absolute()) return false;
+  value = std::filesystem::absolute(path).lexically_normal().string();
+  return true;
+}
+
+/// Anchors every `file` field within an override's value (a whole solid or cloth set at once).
+bool anchor_files_within(json& value) {
+  bool changed = false;
+  if (value.is_object()) {
+    for (auto& [key, item] : value.items()) changed |= key == "file" ? anchor_path(item) : anchor_files_within(item);
+  } else if (value.is_array()) {
+    for (json& item : value) changed |= anchor_files_within(item);
+  }
+  return changed;
+}
+
+/// A relative file path set by an override (a key ending in `file`, or a `file` field within the
+/// value) is typed where the user is, so it is taken from the working directory, as the built-in
+/// scene takes it; the paths written in a scene file stay relative to that file's folder.
+std::string anchored_to_working_directory(const std::string& assignment) {
+  const std::size_t equals = assignment.find('=');
+  if (equals == std::string::npos) return assignment;  // apply_override names the fault
+  const std::string key = assignment.substr(0, equals), text = assignment.substr(equals + 1);
+  json value = json::parse(text, nullptr, false);
+  if (value.is_discarded()) value = text;  // a bare word, as apply_override reads it
+  const bool changed = key == "file" || key.ends_with(".file") ? anchor_path(value) : anchor_files_within(value);
+  return changed ? key + "=" + value.dump() : assignment;
+}
+
 Scene load_document(json document, const std::string& source, const std::filesystem::path& base_dir,
                     const std::vector<std::string>& overrides, const Scene* solids_from = nullptr) {
-  for (const std::string& assignment : overrides) apply_override(document, assignment, "--set " + assignment);
+  for (const std::string& assignment : overrides)
+    apply_override(document, anchored_to_working_directory(assignment), "--set " + assignment);
   try {
     return parse_scene(document, source, base_dir, solids_from);
   } catch (const SceneError& e) {
