@@ -299,6 +299,8 @@ TEST_F(SceneFiles, AFileSetByAnOverrideIsTakenFromTheWorkingDirectory) {
   const fs::path recorded = bare.document["cloth"]["file"].get<std::string>();
   EXPECT_TRUE(recorded.is_absolute()) << recorded;
   EXPECT_TRUE(fs::equivalent(recorded, dir_ / "meshes/quad.obj")) << recorded;
+  // A value that is no path is refused as before, not taken for a file name.
+  expect_error_from(file, {"cloth.file=1e999"}, "--set cloth.file=1e999", "cloth.file", "must be finite");
 }
 
 // ---- overrides ----

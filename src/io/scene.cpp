@@ -1013,8 +1013,14 @@ std::string anchored_to_working_directory(const std::string& assignment) {
   const std::size_t equals = assignment.find('=');
   if (equals == std::string::npos) return assignment;  // apply_override names the fault
   const std::string key = assignment.substr(0, equals), text = assignment.substr(equals + 1);
-  json value = json::parse(text, nullptr, false);
-  if (value.is_discarded()) value = text;  // a bare word, as apply_override reads it
+  json value;
+  try {
+    value = json::parse(text);
+  } catch (const json::parse_error&) {
+    value = text;  // a bare word, as apply_override reads it
+  } catch (const json::out_of_range&) {
+    return assignment;  // a number beyond double range: apply_override refuses it
+  }
   const bool changed = key == "file" || key.ends_with(".file") ? anchor_path(value) : anchor_files_within(value);
   return changed ? key + "=" + value.dump() : assignment;
 }
