@@ -1022,7 +1022,12 @@ std::string anchored_to_working_directory(const std::string& assignment) {
     return assignment;  // a number beyond double range: apply_override refuses it
   }
   const bool changed = key == "file" || key.ends_with(".file") ? anchor_path(value) : anchor_files_within(value);
-  return changed ? key + "=" + value.dump() : assignment;
+  if (!changed) return assignment;
+  try {
+    return key + "=" + value.dump();
+  } catch (const json::type_error&) {
+    return assignment;  // bytes that are not UTF-8 cannot be written as JSON: the path stays as given
+  }
 }
 
 Scene load_document(json document, const std::string& source, const std::filesystem::path& base_dir,
