@@ -301,7 +301,7 @@ TEST_F(SceneFiles, AFileSetByAnOverrideIsTakenFromTheWorkingDirectory) {
   EXPECT_TRUE(fs::equivalent(recorded, dir_ / "meshes/quad.obj")) << recorded;
   // A value that is no path is refused as before, not taken for a file name.
   expect_error_from(file, {"cloth.file=1e999"}, "--set cloth.file=1e999", "cloth.file", "must be finite");
-  // Bytes that are not UTF-8 (a JSON string cannot hold them) stay a path, named in the error.
+  // Bytes that are not UTF-8 are a path like any other, named in the error.
   expect_error_from(file, {"cloth.file=\xff.obj"}, "--set cloth.file=\xff.obj", "cloth.file", "cannot load the mesh");
 }
 

@@ -986,54 +986,28 @@ bool overlaps(const std::string& a, const std::string& b) {
   return within(a, b) || within(b, a);
 }
 
-/// Makes a relative path absolute from the working directory; whether it changed.
-bool anchor_path(json& value) {
-  if (!value.is_string() || value.get_ref<const std::string&>().empty()) return false;
+/// Makes a relative path absolute from the working directory.
+void anchor_path(json& value) {
+  if (!value.is_string() || value.get_ref<const std::string&>().empty()) return;
   const std::filesystem::path path = value.get<std::string>();
-  if (path.is_absolute()) return false;
-  value = std::filesystem::absolute(path).lexically_normal().string();
-  return true;
+  if (!path.is_absolute()) value = std::filesystem::absolute(path).lexically_normal().string();
 }
 
-/// Anchors every `file` field within an override's value (a whole solid or cloth set at once).
-bool anchor_files_within(json& value) {
-  bool changed = false;
+/// Anchors every `file` field within a value (a whole solid or cloth set at once).
+void anchor_files_within(json& value) {
   if (value.is_object()) {
-    for (auto& [key, item] : value.items()) changed |= key == "file" ? anchor_path(item) : anchor_files_within(item);
+    for (auto& [key, item] : value.items()) key == "file" ? anchor_path(item) : anchor_files_within(item);
   } else if (value.is_array()) {
-    for (json& item : value) changed |= anchor_files_within(item);
-  }
-  return changed;
-}
-
-/// A relative file path set by an override (a key ending in `file`, or a `file` field within the
-/// value) is typed where the user is, so it is taken from the working directory, as the built-in
-/// scene takes it; the paths written in a scene file stay relative to that file's folder.
-std::string anchored_to_working_directory(const std::string& assignment) {
-  const std::size_t equals = assignment.find('=');
-  if (equals == std::string::npos) return assignment;  // apply_override names the fault
-  const std::string key = assignment.substr(0, equals), text = assignment.substr(equals + 1);
-  json value;
-  try {
-    value = json::parse(text);
-  } catch (const json::parse_error&) {
-    value = text;  // a bare word, as apply_override reads it
-  } catch (const json::out_of_range&) {
-    return assignment;  // a number beyond double range: apply_override refuses it
-  }
-  const bool changed = key == "file" || key.ends_with(".file") ? anchor_path(value) : anchor_files_within(value);
-  if (!changed) return assignment;
-  try {
-    return key + "=" + value.dump();
-  } catch (const json::type_error&) {
-    return assignment;  // bytes that are not UTF-8 cannot be written as JSON: the path stays as given
+    for (json& item : value) anchor_files_within(item);
   }
 }
 
 Scene load_document(json document, const std::string& source, const std::filesystem::path& base_dir,
                     const std::vector<std::string>& overrides, const Scene* solids_from = nullptr) {
+  // A file path typed on the command line is the user's, typed where they are, as the built-in
+  // scene takes it; the paths written in a scene file stay relative to that file's folder.
   for (const std::string& assignment : overrides)
-    apply_override(document, anchored_to_working_directory(assignment), "--set " + assignment);
+    apply_override(document, assignment, "--set " + assignment, OverrideFiles::FromWorkingDirectory);
   try {
     return parse_scene(document, source, base_dir, solids_from);
   } catch (const SceneError& e) {
@@ -1090,7 +1064,7 @@ Scene parse_scene(const json& document, const std::string& source, const std::fi
   return scene;
 }
 
-void apply_override(json& document, std::string_view assignment, const std::string& source) {
+void apply_override(json& document, std::string_view assignment, const std::string& source, OverrideFiles files) {
   const Checker check(source);
   const std::size_t equals = assignment.find('=');
   if (equals == std::string_view::npos) check.fail("", "expected KEY=VALUE, e.g. cloth.resolution=64");
@@ -1111,6 +1085,10 @@ void apply_override(json& document, std::string_view assignment, const std::stri
     value = parse_values(text, source, std::string(key));
   } catch (const json::parse_error&) {
     value = std::string(text);  // not JSON: a bare word such as baseline
+  }
+  if (files == OverrideFiles::FromWorkingDirectory) {
+    if (segments.back() == "file") anchor_path(value);
+    else anchor_files_within(value);
   }
 
   json* node = &document;

@@ -84,10 +84,15 @@ Scene load_builtin_scene(const std::vector<std::string>& overrides = {});
 /// elsewhere: the cloth's start, the method).
 Scene parse_scene(const nlohmann::json& document, const std::string& source, const std::filesystem::path& base_dir,
                   const Scene* solids_from = nullptr);
+/// Where the relative file paths an override sets (a key ending in `file`, or `file` fields within
+/// VALUE) are taken from: as written, so from the scene file's folder; or made absolute from the
+/// working directory, as load_scene does for the paths a user types.
+enum class OverrideFiles { AsWritten, FromWorkingDirectory };
 /// Applies "a.b.0.c=VALUE": VALUE is read as JSON, or taken as a string when it is not JSON.
 /// Numeric segments index existing arrays; missing object fields along the path are created (the
 /// validation then names any that are unknown). VALUE null removes the field.
-void apply_override(nlohmann::json& document, std::string_view assignment, const std::string& source);
+void apply_override(nlohmann::json& document, std::string_view assignment, const std::string& source,
+                    OverrideFiles files = OverrideFiles::AsWritten);
 /// The JSON text of the built-in default scene.
 std::string_view builtin_scene_text();
 
