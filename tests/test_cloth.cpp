@@ -269,8 +269,9 @@ TEST(Constraints, MaxStrainIsTheFirstLargestOfOneLoop) {
   ConstraintGroup& group = topo.stretch;
   group.constraints[3].rest = 0.0f;  // skipped
   // A tie: an interior constraint along a row, again at the end with its ends swapped (the same
-  // strain, another vertex). Stretched three times its length below, it is the largest (its end's
-  // other constraints stretch less).
+  // strain, another vertex). Stretched to four times its rest length below, it is the largest
+  // whatever the jitter (which stretches none past about 1.2), and its end's other constraints
+  // stretch less.
   const auto along_row = std::find_if(group.constraints.begin() + 1000, group.constraints.end(),
                                       [](const DistanceConstraint& c) { return c.b == c.a + 1; });
   ASSERT_NE(along_row, group.constraints.end());
@@ -290,7 +291,7 @@ TEST(Constraints, MaxStrainIsTheFirstLargestOfOneLoop) {
   for (int trial = 0; trial < 3; ++trial) {
     std::vector<Vec3> x = mesh.positions;
     for (Vec3& p : x) p += Vec3(jitter(rng), jitter(rng), jitter(rng));
-    if (trial == 1) x[tied.b] = x[tied.a] + 3.0f * (x[tied.b] - x[tied.a]);  // the largest, twice
+    if (trial == 1) x[tied.b] = x[tied.a] + (4.0f * tied.rest) * (x[tied.b] - x[tied.a]).normalized();  // the largest, twice
     if (trial == 2) x[17] = Vec3(std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f);
     const StrainPeak expected = one_loop(x);
     for (const int threads : {1, 2}) {
