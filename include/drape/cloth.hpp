@@ -64,6 +64,10 @@ struct ConstraintGroup {
   std::vector<LaneQuad> quads;              ///< the colours' quads, colour by colour, in order of `at`
   std::vector<std::size_t> quad_offsets;    ///< colour c's quads are [quad_offsets[c], quad_offsets[c+1])
   std::size_t colour_count() const { return colour_offsets.empty() ? 0 : colour_offsets.size() - 1; }
+  /// The constraints' rest lengths again, in their order, as colour_constraints builds them (a
+  /// change of a constraint's rest must change both): a quad loads its four in one load, where
+  /// its four 12-byte constraints spanned 48 bytes.
+  std::vector<float> rests;
 };
 
 /// Colours the constraints (indices below vertex_count). A grid's fall into a few step classes

@@ -55,7 +55,9 @@ struct PassScratch {
 struct GroupPass {
   const ConstraintGroup& group;
   float compliance;
-  std::span<float> lambda;  ///< one multiplier per constraint of the group
+  /// One multiplier per constraint of the group. Left as it is where the compliance is 0 (PBD):
+  /// alpha_tilde lambda is then 0 whatever lambda holds, so a pass neither reads nor writes them.
+  std::span<float> lambda;
 };
 /// Projects each pass's group once, colour after colour, pass after pass: the result of
 /// project_distance over each colour's constraints in turn, to the bit, for any thread count

@@ -178,6 +178,7 @@ ConstraintGroup colour_constraints(std::vector<DistanceConstraint> constraints, 
     arrange_for_lanes(colour, group.colour_offsets[c], vertex_count, group.quads);
     group.quad_offsets.push_back(group.quads.size());
   }
+  for (const DistanceConstraint& c : group.constraints) group.rests.push_back(c.rest);
   return group;
 }
 

@@ -96,10 +96,11 @@ struct LaneKernel {
     for (int k = 0; k < 3; ++k) a[k].store_to(coordinate[k] + quad.first);
   }
 
-  [[gnu::always_inline]] void quad(const LaneQuad& quad, const DistanceConstraint* c, F4 alpha_tilde,
-                                   float* lambda) const {
-    const F4 rest{c[0].rest, c[1].rest, c[2].rest, c[3].rest};
-    F4 lam = load(lambda);
+  /// Four constraints from their rest lengths and multipliers (none: a compliance of 0, where the
+  /// multipliers play no part, so none are loaded or stored).
+  [[gnu::always_inline]] void quad(const LaneQuad& quad, const float* rests, F4 alpha_tilde, float* lambda) const {
+    const F4 rest = load(rests);
+    F4 lam = lambda ? load(lambda) : splat(0.0f);
     switch (quad.stride * 2 + quad.paired) {
       case 2: this->quad<1, false>(quad, rest, alpha_tilde, lam); break;
       case 4: this->quad<2, false>(quad, rest, alpha_tilde, lam); break;
@@ -107,7 +108,7 @@ struct LaneKernel {
       case 8: this->quad<4, false>(quad, rest, alpha_tilde, lam); break;
       default: this->quad<4, true>(quad, rest, alpha_tilde, lam); break;
     }
-    store(lambda, lam);
+    if (lambda) store(lambda, lam);
   }
 
   /// A constraint of no quad: project_ends on its ends, taken from the three arrays and put back.
@@ -175,12 +176,16 @@ void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::s
           };
           const std::size_t begin = past_quad(offset + range.begin()), end = past_quad(offset + range.end());
           auto q = std::lower_bound(first_quad, last_quad, begin, by_at);
+          // Without compliance (PBD) the multipliers are neither read nor written: alpha_tilde
+          // lambda is 0 whatever lambda holds.
+          const bool compliant = alpha_tilde > 0.0f;
           for (std::size_t j = begin; j < end;) {
             if (q != last_quad && q->at == j) {
-              kernel.quad(*q++, &g.constraints[j], splat(alpha_tilde), &ph.pass->lambda[j]);
+              kernel.quad(*q++, &g.rests[j], splat(alpha_tilde), compliant ? &ph.pass->lambda[j] : nullptr);
               j += 4;
             } else {
-              kernel.single(g.constraints[j], alpha_tilde, ph.pass->lambda[j]);
+              float unused = 0.0f;
+              kernel.single(g.constraints[j], alpha_tilde, compliant ? ph.pass->lambda[j] : unused);
               ++j;
             }
           }

@@ -307,6 +307,7 @@ void HierarchySolver::plan(const ClothTopology& topology) {
       by_group(L.cells.begin(), L.cell_offsets[c], L.cell_offsets[c + 1], cell_group);
     L.sides.quads.clear();
     L.sides.quad_offsets.clear();
+    L.sides.rests.clear();
   }
 
   piece_tasks_.assign(1, 0);
