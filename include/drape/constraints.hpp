@@ -58,6 +58,7 @@ struct GroupPass {
   /// One multiplier per constraint of the group. Left as it is where the compliance is 0 (PBD):
   /// alpha_tilde lambda is then 0 whatever lambda holds, so a pass neither reads nor writes them.
   std::span<float> lambda;
+  bool uses_multipliers() const { return compliance > 0.0f; }
 };
 /// Projects each pass's group once, colour after colour, pass after pass: the result of
 /// project_distance over each colour's constraints in turn, to the bit, for any thread count

@@ -176,9 +176,7 @@ void project_groups(std::span<const GroupPass> passes, std::span<Vec3> p, std::s
           };
           const std::size_t begin = past_quad(offset + range.begin()), end = past_quad(offset + range.end());
           auto q = std::lower_bound(first_quad, last_quad, begin, by_at);
-          // Without compliance (PBD) the multipliers are neither read nor written: alpha_tilde
-          // lambda is 0 whatever lambda holds.
-          const bool compliant = alpha_tilde > 0.0f;
+          const bool compliant = ph.pass->uses_multipliers();
           for (std::size_t j = begin; j < end;) {
             if (q != last_quad && q->at == j) {
               kernel.quad(*q++, &g.rests[j], splat(alpha_tilde), compliant ? &ph.pass->lambda[j] : nullptr);

@@ -142,13 +142,12 @@ void Stepper::advance(ClothState& s) {
   // 2. Project the cloth constraints on p (XPBD: multipliers restart every substep).
   t0 = Clock::now();
   const bool stable = settings_.method == ResponseMethod::Stable;
-  // Without compliance the passes leave their multipliers as they are (GroupPass::lambda).
-  if (settings_.stretch_compliance > 0.0f) std::fill(stretch_lambda_.begin(), stretch_lambda_.end(), 0.0f);
-  if (settings_.bend_compliance > 0.0f) std::fill(bend_lambda_.begin(), bend_lambda_.end(), 0.0f);
-  // Without the hierarchy stretch, then bending; with it the coarse levels, bending, then the fine
-  // stretch hierarchy_iterations times, so each pass ends as inextensible as the stretch can make it.
   const GroupPass stretch{topology_.stretch, settings_.stretch_compliance, stretch_lambda_},
       bending{topology_.bending, settings_.bend_compliance, bend_lambda_};
+  for (const GroupPass& pass : {stretch, bending})
+    if (pass.uses_multipliers()) std::fill(pass.lambda.begin(), pass.lambda.end(), 0.0f);
+  // Without the hierarchy stretch, then bending; with it the coarse levels, bending, then the fine
+  // stretch hierarchy_iterations times, so each pass ends as inextensible as the stretch can make it.
   passes_.clear();  // keeps its capacity: no allocation after the first substep
   if (hierarchy_.empty()) {
     passes_.push_back(stretch);

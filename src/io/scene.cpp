@@ -996,7 +996,10 @@ void anchor_path(json& value) {
 /// Anchors every `file` field within a value (a whole solid or cloth set at once).
 void anchor_files_within(json& value) {
   if (value.is_object()) {
-    for (auto& [key, item] : value.items()) key == "file" ? anchor_path(item) : anchor_files_within(item);
+    for (auto& [key, item] : value.items()) {
+      if (key == "file") anchor_path(item);
+      else anchor_files_within(item);
+    }
   } else if (value.is_array()) {
     for (json& item : value) anchor_files_within(item);
   }
